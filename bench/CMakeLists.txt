@@ -1,0 +1,6 @@
+# Benchmarks: run by `sonopilot bench NAME [--json]`, never by ctest. Figures come from here, not from tests.
+add_library(sonopilot_bench STATIC src/registry.cpp src/stats.cpp src/bench_log.cpp)
+add_library(Sonopilot::Bench ALIAS sonopilot_bench)
+target_include_directories(sonopilot_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sonopilot_bench PUBLIC Sonopilot::Core)
+sonopilot_target_defaults(sonopilot_bench)

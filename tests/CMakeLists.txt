@@ -1,0 +1,30 @@
+# QtTest executables run by CTest. Labels: unit, integration, gui; tests of engine libraries also carry `engine`
+# (the sanitizer run in .ci/run builds and runs exactly those, through the `engine-tests` target).
+set(CMAKE_AUTOMOC ON)
+get_filename_component(SONOPILOT_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+add_custom_target(engine-tests)
+
+function(sonopilot_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE Qt6::Test ${ARG_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    SONOPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SONOPILOT_SHARED_DATA="${SONOPILOT_SHARED_DATA}")
+  sonopilot_target_defaults(${name})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}" ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+  if("engine" IN_LIST ARG_LABELS)
+    add_dependencies(engine-tests ${name})
+  endif()
+endfunction()
+
+sonopilot_test(test_config SOURCES unit/test_config.cpp LIBS Sonopilot::Core LABELS unit engine)
+sonopilot_test(test_log SOURCES unit/test_log.cpp LIBS Sonopilot::Core LABELS unit engine)
+sonopilot_test(test_core_basics SOURCES unit/test_core_basics.cpp LIBS Sonopilot::Core LABELS unit engine)
+sonopilot_test(test_devices SOURCES unit/test_devices.cpp
+  LIBS Sonopilot::Devices opencv_imgcodecs SDL2::SDL2 LABELS unit engine)
+sonopilot_test(test_bench_stats SOURCES unit/test_bench_stats.cpp LIBS Sonopilot::Bench LABELS unit)
+
+sonopilot_test(test_cli SOURCES integration/test_cli.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
+target_compile_definitions(test_cli PRIVATE SONOPILOT_BIN="$<TARGET_FILE:sonopilot>")
+add_dependencies(test_cli sonopilot)

@@ -1,0 +1,234 @@
+// Device backends: the image-folder source, the SocketCAN transport over a socketpair with real can_frame
+// bytes, SDL joysticks through SDL's own virtual joystick, and the self-check.
+
+#include <QTemporaryDir>
+#include <QtTest>
+#include <fstream>
+
+#include <SDL.h>
+#include <sys/socket.h>
+#include <unistd.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "sonopilot/core/errors.hpp"
+#include "sonopilot/devices/image_folder_source.hpp"
+#include "sonopilot/devices/sdl_joystick.hpp"
+#include "sonopilot/devices/self_check.hpp"
+#include "sonopilot/devices/socketcan.hpp"
+
+using namespace sonopilot;
+using namespace sonopilot::devices;
+
+Q_DECLARE_METATYPE(cv::Mat)
+
+namespace {
+
+std::pair<SocketCanTransport, SocketCanTransport> transportPair() {
+    std::array<int, 2> fds{};
+    if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds.data()) != 0) {
+        qFatal("socketpair failed");
+    }
+    return {SocketCanTransport(UniqueFd(fds[0]), "pair-a"), SocketCanTransport(UniqueFd(fds[1]), "pair-b")};
+}
+
+}  // namespace
+
+class TestDevices : public QObject {
+    Q_OBJECT
+
+private slots:
+    void toGrey8_data() {
+        QTest::addColumn<cv::Mat>("image");
+        QTest::addColumn<bool>("converts");
+        QTest::addColumn<int>("expectedPixel");
+        QTest::newRow("8-bit grey") << cv::Mat(4, 5, CV_8UC1, cv::Scalar(77)) << true << 77;
+        QTest::newRow("8-bit BGR") << cv::Mat(4, 5, CV_8UC3, cv::Scalar(100, 100, 100)) << true << 100;
+        QTest::newRow("8-bit BGRA") << cv::Mat(4, 5, CV_8UC4, cv::Scalar(50, 50, 50, 255)) << true << 50;
+        QTest::newRow("16-bit grey") << cv::Mat(4, 5, CV_16UC1, cv::Scalar(65535)) << true << 255;
+        QTest::newRow("float") << cv::Mat(4, 5, CV_32FC1, cv::Scalar(0.5)) << false << 0;
+        QTest::newRow("two channels") << cv::Mat(4, 5, CV_8UC2, cv::Scalar(1, 2)) << false << 0;
+        QTest::newRow("empty") << cv::Mat() << false << 0;
+    }
+    void toGrey8() {
+        QFETCH(cv::Mat, image);
+        QFETCH(bool, converts);
+        QFETCH(int, expectedPixel);
+        const cv::Mat grey = devices::toGrey8(image);
+        QCOMPARE(!grey.empty(), converts);
+        if (converts) {
+            QCOMPARE(grey.type(), CV_8UC1);
+            QCOMPARE(grey.size(), image.size());
+            QCOMPARE(static_cast<int>(grey.at<unsigned char>(2, 3)), expectedPixel);
+        }
+    }
+
+    void folderSourceReplaysInOrderAndSkipsCorruptFiles() {
+        QTemporaryDir dir;
+        const std::string root = dir.path().toStdString();
+        QVERIFY(cv::imwrite(root + "/a.png", cv::Mat(48, 64, CV_8UC1, cv::Scalar(10))));
+        QVERIFY(cv::imwrite(root + "/b.png", cv::Mat(48, 64, CV_16UC1, cv::Scalar(257 * 20))));
+        std::ofstream(root + "/c.png") << "this is not a PNG";
+        QVERIFY(cv::imwrite(root + "/d.png", cv::Mat(48, 64, CV_8UC3, cv::Scalar(30, 30, 30))));
+        std::ofstream(root + "/notes.txt") << "ignored";
+
+        ImageFolderSource source(root, false);
+        QCOMPARE(source.size(), 4U);
+        const int expected[] = {10, 20, -1, 30};
+        for (std::uint64_t i = 0; i < 4; ++i) {
+            const auto r = source.next();
+            QCOMPARE(r.frame.index, i);
+            if (expected[i] < 0) {
+                QCOMPARE(r.status, ReadStatus::Corrupt);
+                QVERIFY(r.error.find("c.png") != std::string::npos);
+                QVERIFY(r.frame.grey.empty());
+            } else {
+                QCOMPARE(r.status, ReadStatus::Ok);
+                QCOMPARE(r.frame.grey.type(), CV_8UC1);
+                QCOMPARE(static_cast<int>(r.frame.grey.at<unsigned char>(0, 0)), expected[i]);
+            }
+        }
+        QCOMPARE(source.next().status, ReadStatus::EndOfStream);
+        QCOMPARE(source.next().status, ReadStatus::EndOfStream);
+    }
+
+    void folderSourceLoops() {
+        QTemporaryDir dir;
+        const std::string root = dir.path().toStdString();
+        QVERIFY(cv::imwrite(root + "/only.png", cv::Mat(8, 8, CV_8UC1, cv::Scalar(1))));
+        ImageFolderSource source(root, true);
+        for (std::uint64_t i = 0; i < 5; ++i) {
+            const auto r = source.next();
+            QCOMPARE(r.status, ReadStatus::Ok);
+            QCOMPARE(r.frame.index, i);
+        }
+    }
+
+    void folderSourceRejectsBadFolders_data() {
+        QTest::addColumn<QString>("sub");
+        QTest::addColumn<QString>("message");
+        QTest::newRow("missing") << "does-not-exist"
+                                 << "not a readable directory";
+        QTest::newRow("no images") << "empty"
+                                   << "no image files";
+    }
+    void folderSourceRejectsBadFolders() {
+        QFETCH(QString, sub);
+        QFETCH(QString, message);
+        QTemporaryDir dir;
+        QDir(dir.path()).mkdir("empty");
+        const std::string path = (dir.path() + "/" + sub).toStdString();
+        try {
+            ImageFolderSource source(path, false);
+            QFAIL("accepted");
+        } catch (const DeviceError& e) {
+            QVERIFY2(QString(e.what()).contains(message), e.what());
+            QVERIFY2(QString(e.what()).contains(QString::fromStdString(path)), e.what());
+        }
+        const auto status = ImageFolderSource::probe(path);
+        QCOMPARE(status.state, DeviceState::Unavailable);
+        QVERIFY(QString::fromStdString(status.detail).contains(message));
+    }
+
+    void folderProbe() {
+        QCOMPARE(ImageFolderSource::probe("").state, DeviceState::NotConfigured);
+        QTemporaryDir dir;
+        QVERIFY(cv::imwrite(dir.path().toStdString() + "/x.png", cv::Mat(8, 8, CV_8UC1, cv::Scalar(1))));
+        const auto status = ImageFolderSource::probe(dir.path().toStdString());
+        QCOMPARE(status.state, DeviceState::Ready);
+        QVERIFY(status.detail.find("1 frames") != std::string::npos);
+    }
+
+    void socketCanOpenNamesInterfaceAndOsError() {
+        const std::string name = "sonopilot-no0";
+        try {
+            (void)SocketCanTransport::open(name);
+            QFAIL("opened an interface that does not exist");
+        } catch (const DeviceError& e) {
+            const QString what = e.what();
+            QVERIFY2(what.startsWith(QString::fromStdString(name) + ":"), e.what());
+            QVERIFY2(what.contains("errno"), e.what());  // EAFNOSUPPORT here, ENODEV where the kernel has CAN
+        }
+        const auto status = SocketCanTransport::probe(name);
+        QCOMPARE(status.state, DeviceState::Unavailable);
+        QCOMPARE(status.role, std::string("robot"));
+    }
+
+    void socketCanFramesCrossASocketpair() {
+        auto [a, b] = transportPair();
+        can_frame out{};
+        out.can_id = 0x181;  // TPDO1 of node 1
+        out.len = 6;
+        const unsigned char payload[] = {0x37, 0x06, 0x10, 0x27, 0x00, 0x00};
+        std::memcpy(out.data, payload, sizeof(payload));
+        QCOMPARE(a.send(out), CanIoStatus::Ok);
+        can_frame in{};
+        QCOMPARE(b.receive(in, std::chrono::milliseconds(100)), CanIoStatus::Ok);
+        QCOMPARE(std::memcmp(&in, &out, sizeof(can_frame)), 0);  // the 16 bytes, as sent
+    }
+
+    void socketCanReceiveReportsTimeoutMalformedAndClosed() {
+        std::array<int, 2> fds{};
+        QCOMPARE(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds.data()), 0);
+        SocketCanTransport transport{UniqueFd(fds[0]), "pair"};
+        UniqueFd peer{fds[1]};
+        can_frame frame{};
+        QCOMPARE(transport.receive(frame, std::chrono::milliseconds(10)), CanIoStatus::Timeout);
+        const unsigned char shortMessage[8] = {};
+        QCOMPARE(::send(peer.get(), shortMessage, sizeof(shortMessage), 0), static_cast<ssize_t>(8));
+        QCOMPARE(transport.receive(frame, std::chrono::milliseconds(100)), CanIoStatus::Malformed);
+        const unsigned char longMessage[sizeof(can_frame) + 4] = {};
+        QCOMPARE(::send(peer.get(), longMessage, sizeof(longMessage), 0),
+                 static_cast<ssize_t>(sizeof(longMessage)));
+        QCOMPARE(transport.receive(frame, std::chrono::milliseconds(100)), CanIoStatus::Malformed);
+        peer = UniqueFd();
+        QCOMPARE(transport.receive(frame, std::chrono::milliseconds(100)), CanIoStatus::Closed);
+        QCOMPARE(transport.send(frame), CanIoStatus::Closed);
+    }
+
+    void sdlProbeSeesVirtualJoystick() {
+        const SdlJoystickSystem sdl;  // keeps SDL up while the virtual device exists
+        QCOMPARE(probeSdlJoystick(0).state, DeviceState::Absent);
+        const int index = SDL_JoystickAttachVirtual(SDL_JOYSTICK_TYPE_GAMECONTROLLER, 6, 4, 0);
+        QVERIFY2(index >= 0, SDL_GetError());
+        const auto status = probeSdlJoystick(index);
+        QCOMPARE(status.state, DeviceState::Ready);
+        QCOMPARE(status.backend, std::string("sdl"));
+        QVERIFY2(status.detail.find("joystick " + std::to_string(index)) == 0, status.detail.c_str());
+        QCOMPARE(probeSdlJoystick(index + 1).state, DeviceState::Absent);
+        QCOMPARE(SDL_JoystickDetachVirtual(index), 0);
+        QCOMPARE(probeSdlJoystick(index).state, DeviceState::Absent);
+    }
+
+    void selfCheckReportsEveryBackendAndMarksSelection() {
+        QTemporaryDir dir;
+        QVERIFY(cv::imwrite(dir.path().toStdString() + "/x.png", cv::Mat(8, 8, CV_8UC1, cv::Scalar(1))));
+        config::Config config;
+        config.set("devices.ultrasound.folder=" + dir.path().toStdString());
+        config.set("devices.robot.can_interface=sonopilot-no0");
+        const auto statuses = selfCheck(config);
+        QCOMPARE(statuses.size(), 3U);
+        QStringList roles;
+        for (const auto& s : statuses) {
+            roles << QString::fromStdString(s.role);
+            QVERIFY(s.selected);  // each role has one backend so far, and the defaults select it
+            QVERIFY(!s.detail.empty());
+        }
+        QCOMPARE(roles, QStringList({"ultrasound", "robot", "joystick"}));
+        QCOMPARE(statuses[0].state, DeviceState::Ready);
+        QCOMPARE(statuses[1].state, DeviceState::Unavailable);
+        QVERIFY(statuses[1].detail.find("sonopilot-no0") != std::string::npos);
+    }
+
+    void stateNamesAreDistinct() {
+        QSet<QString> names;
+        for (const auto s : {DeviceState::Ready, DeviceState::Absent, DeviceState::Unavailable,
+                             DeviceState::NotConfigured}) {
+            const auto n = stateName(s);
+            names.insert(QString::fromUtf8(n.data(), static_cast<qsizetype>(n.size())));
+        }
+        QCOMPARE(names.size(), 4);
+    }
+};
+
+QTEST_GUILESS_MAIN(TestDevices)
+#include "test_devices.moc"

@@ -1,0 +1,211 @@
+<?xml version="1.0" encoding="utf-8"?>
+<!DOCTYPE TS>
+<TS version="2.1" language="ja">
+<context>
+    <name>BenchCommand</name>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="17"/>
+        <source>Run a benchmark and print its figures.</source>
+        <translation>ベンチマークを実行して結果の数値を表示します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="20"/>
+        <source>name</source>
+        <translation>名前</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="20"/>
+        <source>The benchmark to run (see --list).</source>
+        <translation>実行するベンチマーク（--list を参照）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="20"/>
+        <source>NAME</source>
+        <translation>名前</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="21"/>
+        <source>List the benchmarks.</source>
+        <translation>ベンチマークの一覧を表示します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="22"/>
+        <source>Print the figures as one JSON object.</source>
+        <translation>結果を 1 つの JSON オブジェクトとして表示します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="23"/>
+        <source>Length of timed loops (default 1).</source>
+        <translation>計測ループの長さ（既定値 1）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="23"/>
+        <source>s</source>
+        <translation>秒</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="35"/>
+        <source>give exactly one benchmark name, or --list</source>
+        <translation>ベンチマーク名を 1 つだけ指定するか、--list を指定してください</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="39"/>
+        <source>unknown benchmark &apos;%1&apos;</source>
+        <translation>不明なベンチマーク '%1'</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/bench_command.cpp" line="45"/>
+        <source>--seconds: &apos;%1&apos; is not a duration in (0, 3600]</source>
+        <translation>--seconds: '%1' は (0, 3600] の範囲の時間ではありません</translation>
+    </message>
+</context>
+<context>
+    <name>ConfigCommand</name>
+    <message>
+        <location filename="../app/cli/config_command.cpp" line="30"/>
+        <source>Print the effective configuration or its schema.</source>
+        <translation>有効な設定、またはそのスキーマを表示します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/config_command.cpp" line="34"/>
+        <source>Print the effective configuration (defaults, user file, --config, --set).</source>
+        <translation>有効な設定（既定値、ユーザーファイル、--config、--set）を表示します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/config_command.cpp" line="35"/>
+        <source>Print every key with its type, default and allowed values (Markdown table).</source>
+        <translation>すべてのキーの型、既定値、許容値を表示します（Markdown の表）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/config_command.cpp" line="40"/>
+        <source>unexpected argument &apos;%1&apos;</source>
+        <translation>予期しない引数 '%1'</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/config_command.cpp" line="54"/>
+        <source>say what to do: --print or --schema</source>
+        <translation>操作を指定してください: --print または --schema</translation>
+    </message>
+</context>
+<context>
+    <name>Dispatcher</name>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="29"/>
+        <source>unknown command &apos;%1&apos;</source>
+        <translation>不明なコマンド '%1'</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="40"/>
+        <source>command</source>
+        <translation>コマンド</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="40"/>
+        <source>one of: %1</source>
+        <translation>次のいずれか: %1</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="88"/>
+        <source>Show help for sonopilot or for a command.</source>
+        <translation>sonopilot またはコマンドのヘルプを表示します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="89"/>
+        <source>Print the version and exit.</source>
+        <translation>バージョンを表示して終了します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <source>Read configuration from &lt;file&gt;, over the user file.</source>
+        <translation>&lt;file&gt; から設定を読み込みます（ユーザーファイルより優先）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <source>file</source>
+        <translation>ファイル</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <source>Override one configuration key (repeatable).</source>
+        <translation>設定キーを 1 つ上書きします（複数指定可）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <source>key=value</source>
+        <translation>キー=値</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="96"/>
+        <source>Usage: sonopilot %1 [options]</source>
+        <translation>使い方: sonopilot %1 [オプション]</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="98"/>
+        <source>Sonopilot: robot-assisted carotid ultrasound console.</source>
+        <translation>Sonopilot: ロボット支援頸動脈超音波コンソール。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="99"/>
+        <source>Usage: sonopilot [options] &lt;command&gt; [command options]</source>
+        <translation>使い方: sonopilot [オプション] &lt;コマンド&gt; [コマンドのオプション]</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="100"/>
+        <source>Commands:</source>
+        <translation>コマンド:</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="104"/>
+        <source>Run &apos;sonopilot &lt;command&gt; --help&apos; for a command&apos;s options.</source>
+        <translation>コマンドのオプションは 'sonopilot &lt;コマンド&gt; --help' で確認できます。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="113"/>
+        <source>Try &apos;sonopilot --help&apos;.</source>
+        <translation>'sonopilot --help' を参照してください。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="146"/>
+        <source>Try &apos;sonopilot %1 --help&apos;.</source>
+        <translation>'sonopilot %1 --help' を参照してください。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="149"/>
+        <source>error: %1</source>
+        <translation>エラー: %1</translation>
+    </message>
+</context>
+<context>
+    <name>SelfCheckCommand</name>
+    <message>
+        <location filename="../app/cli/selfcheck_command.cpp" line="20"/>
+        <source>Ask every device backend for its status.</source>
+        <translation>すべてのデバイスバックエンドに状態を問い合わせます。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/selfcheck_command.cpp" line="23"/>
+        <source>Print one JSON object per backend.</source>
+        <translation>バックエンドごとに JSON オブジェクトを 1 つ表示します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/selfcheck_command.cpp" line="24"/>
+        <source>Fail (exit 1) unless every selected backend is ready.</source>
+        <translation>選択されたバックエンドがすべて準備完了でなければ失敗します（終了コード 1）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/selfcheck_command.cpp" line="29"/>
+        <source>unexpected argument &apos;%1&apos;</source>
+        <translation>予期しない引数 '%1'</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/selfcheck_command.cpp" line="52"/>
+        <source>* = selected by the configuration</source>
+        <translation>* = 設定で選択されたもの</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/selfcheck_command.cpp" line="55"/>
+        <source>selfcheck: a selected device backend is not ready</source>
+        <translation>selfcheck: 選択されたデバイスバックエンドが準備完了ではありません</translation>
+    </message>
+</context>
+</TS>
