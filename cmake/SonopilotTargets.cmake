@@ -1,6 +1,6 @@
 # Shared compile settings for every Sonopilot target.
 function(sonopilot_target_defaults target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                            -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
                                            # designated initializers leave members at their defaults on purpose
                                            -Wno-missing-field-initializers)

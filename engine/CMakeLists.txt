@@ -3,6 +3,7 @@
 # Libraries are added here as the issues that bring their code land (see docs/architecture.md).
 add_subdirectory(core)
 add_subdirectory(devices)
+add_subdirectory(ultrasound)
 
 get_property(_engine_libs GLOBAL PROPERTY SONOPILOT_ENGINE_LIBRARIES)
 foreach(lib IN LISTS _engine_libs)

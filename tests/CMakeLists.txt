@@ -28,3 +28,15 @@ sonopilot_test(test_bench_stats SOURCES unit/test_bench_stats.cpp LIBS Sonopilot
 sonopilot_test(test_cli SOURCES integration/test_cli.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
 target_compile_definitions(test_cli PRIVATE SONOPILOT_BIN="$<TARGET_FILE:sonopilot>")
 add_dependencies(test_cli sonopilot)
+
+add_library(sonopilot_test_support STATIC support/synthetic_bmode.cpp)
+target_include_directories(sonopilot_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sonopilot_test_support PUBLIC opencv_core opencv_imgproc)
+sonopilot_target_defaults(sonopilot_test_support)
+
+sonopilot_test(test_ultrasound_synthetic SOURCES unit/test_ultrasound_synthetic.cpp
+  LIBS Sonopilot::Ultrasound sonopilot_test_support LABELS unit engine)
+sonopilot_test(test_ultrasound_real SOURCES unit/test_ultrasound_real.cpp
+  LIBS Sonopilot::Ultrasound opencv_imgcodecs LABELS unit engine)
+sonopilot_test(test_ultrasound_alloc SOURCES unit/test_ultrasound_alloc.cpp
+  LIBS Sonopilot::Ultrasound sonopilot_test_support LABELS unit engine)

@@ -54,7 +54,7 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="45"/>
+        <location filename="../app/cli/bench_command.cpp" line="44"/>
         <source>--seconds: &apos;%1&apos; is not a duration in (0, 3600]</source>
         <translation type="unfinished"></translation>
     </message>
@@ -67,110 +67,168 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/config_command.cpp" line="34"/>
+        <location filename="../app/cli/config_command.cpp" line="35"/>
         <source>Print the effective configuration (defaults, user file, --config, --set).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/config_command.cpp" line="35"/>
+        <location filename="../app/cli/config_command.cpp" line="37"/>
         <source>Print every key with its type, default and allowed values (Markdown table).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/config_command.cpp" line="40"/>
+        <location filename="../app/cli/config_command.cpp" line="42"/>
         <source>unexpected argument &apos;%1&apos;</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/config_command.cpp" line="54"/>
+        <location filename="../app/cli/config_command.cpp" line="56"/>
         <source>say what to do: --print or --schema</source>
+        <translation type="unfinished"></translation>
+    </message>
+</context>
+<context>
+    <name>DetectCommand</name>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="112"/>
+        <source>Analyse B-mode images: CCA section, LI/MA, intima score (one JSON line per image).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <source>images</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <source>Image files to analyse.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <source>IMAGE...</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="117"/>
+        <source>Image area: auto, or x,y,w,h (default: ultrasound.roi).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="117"/>
+        <source>area</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
+        <source>Pixel spacing in mm (default: ultrasound.spacing_mm).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
+        <source>mm</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="119"/>
+        <source>Write an overlay PNG per image into &lt;dir&gt;.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="119"/>
+        <source>dir</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="124"/>
+        <source>give at least one image</source>
         <translation type="unfinished"></translation>
     </message>
 </context>
 <context>
     <name>Dispatcher</name>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="29"/>
+        <location filename="../app/cli/dispatcher.cpp" line="30"/>
         <source>unknown command &apos;%1&apos;</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="40"/>
+        <location filename="../app/cli/dispatcher.cpp" line="41"/>
         <source>command</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="40"/>
+        <location filename="../app/cli/dispatcher.cpp" line="41"/>
         <source>one of: %1</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="88"/>
+        <location filename="../app/cli/dispatcher.cpp" line="89"/>
         <source>Show help for sonopilot or for a command.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="89"/>
+        <location filename="../app/cli/dispatcher.cpp" line="90"/>
         <source>Print the version and exit.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
         <source>Read configuration from &lt;file&gt;, over the user file.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
         <source>file</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>Override one configuration key (repeatable).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>key=value</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="96"/>
+        <location filename="../app/cli/dispatcher.cpp" line="97"/>
         <source>Usage: sonopilot %1 [options]</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="98"/>
+        <location filename="../app/cli/dispatcher.cpp" line="100"/>
         <source>Sonopilot: robot-assisted carotid ultrasound console.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="99"/>
+        <location filename="../app/cli/dispatcher.cpp" line="101"/>
         <source>Usage: sonopilot [options] &lt;command&gt; [command options]</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="100"/>
+        <location filename="../app/cli/dispatcher.cpp" line="102"/>
         <source>Commands:</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="104"/>
+        <location filename="../app/cli/dispatcher.cpp" line="106"/>
         <source>Run &apos;sonopilot &lt;command&gt; --help&apos; for a command&apos;s options.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="113"/>
+        <location filename="../app/cli/dispatcher.cpp" line="115"/>
         <source>Try &apos;sonopilot --help&apos;.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="146"/>
+        <location filename="../app/cli/dispatcher.cpp" line="150"/>
         <source>Try &apos;sonopilot %1 --help&apos;.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="149"/>
+        <location filename="../app/cli/dispatcher.cpp" line="153"/>
         <source>error: %1</source>
         <translation type="unfinished"></translation>
     </message>
@@ -198,12 +256,12 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="52"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="57"/>
         <source>* = selected by the configuration</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="55"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="60"/>
         <source>selfcheck: a selected device backend is not ready</source>
         <translation type="unfinished"></translation>
     </message>

@@ -51,12 +51,12 @@
     <message>
         <location filename="../app/cli/bench_command.cpp" line="39"/>
         <source>unknown benchmark &apos;%1&apos;</source>
-        <translation>不明なベンチマーク '%1'</translation>
+        <translation>不明なベンチマーク &apos;%1&apos;</translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="45"/>
+        <location filename="../app/cli/bench_command.cpp" line="44"/>
         <source>--seconds: &apos;%1&apos; is not a duration in (0, 3600]</source>
-        <translation>--seconds: '%1' は (0, 3600] の範囲の時間ではありません</translation>
+        <translation>--seconds: &apos;%1&apos; は (0, 3600] の範囲の時間ではありません</translation>
     </message>
 </context>
 <context>
@@ -67,110 +67,168 @@
         <translation>有効な設定、またはそのスキーマを表示します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/config_command.cpp" line="34"/>
+        <location filename="../app/cli/config_command.cpp" line="35"/>
         <source>Print the effective configuration (defaults, user file, --config, --set).</source>
         <translation>有効な設定（既定値、ユーザーファイル、--config、--set）を表示します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/config_command.cpp" line="35"/>
+        <location filename="../app/cli/config_command.cpp" line="37"/>
         <source>Print every key with its type, default and allowed values (Markdown table).</source>
         <translation>すべてのキーの型、既定値、許容値を表示します（Markdown の表）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/config_command.cpp" line="40"/>
+        <location filename="../app/cli/config_command.cpp" line="42"/>
         <source>unexpected argument &apos;%1&apos;</source>
-        <translation>予期しない引数 '%1'</translation>
+        <translation>予期しない引数 &apos;%1&apos;</translation>
     </message>
     <message>
-        <location filename="../app/cli/config_command.cpp" line="54"/>
+        <location filename="../app/cli/config_command.cpp" line="56"/>
         <source>say what to do: --print or --schema</source>
         <translation>操作を指定してください: --print または --schema</translation>
     </message>
 </context>
 <context>
-    <name>Dispatcher</name>
+    <name>DetectCommand</name>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="29"/>
-        <source>unknown command &apos;%1&apos;</source>
-        <translation>不明なコマンド '%1'</translation>
+        <location filename="../app/cli/detect_command.cpp" line="112"/>
+        <source>Analyse B-mode images: CCA section, LI/MA, intima score (one JSON line per image).</source>
+        <translation>B モード画像を解析します: 総頸動脈断面、LI/MA、内膜スコア（画像ごとに JSON 1 行）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="40"/>
+        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <source>images</source>
+        <translation>画像</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <source>Image files to analyse.</source>
+        <translation>解析する画像ファイル。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <source>IMAGE...</source>
+        <translation>画像...</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="117"/>
+        <source>Image area: auto, or x,y,w,h (default: ultrasound.roi).</source>
+        <translation>画像領域: auto、または x,y,w,h（既定値: ultrasound.roi）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="117"/>
+        <source>area</source>
+        <translation>領域</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
+        <source>Pixel spacing in mm (default: ultrasound.spacing_mm).</source>
+        <translation>画素間隔 (mm)（既定値: ultrasound.spacing_mm）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
+        <source>mm</source>
+        <translation>mm</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="119"/>
+        <source>Write an overlay PNG per image into &lt;dir&gt;.</source>
+        <translation>画像ごとのオーバーレイ PNG を &lt;dir&gt; に書き出します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="119"/>
+        <source>dir</source>
+        <translation>ディレクトリ</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/detect_command.cpp" line="124"/>
+        <source>give at least one image</source>
+        <translation>画像を 1 つ以上指定してください</translation>
+    </message>
+</context>
+<context>
+    <name>Dispatcher</name>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="30"/>
+        <source>unknown command &apos;%1&apos;</source>
+        <translation>不明なコマンド &apos;%1&apos;</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/dispatcher.cpp" line="41"/>
         <source>command</source>
         <translation>コマンド</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="40"/>
+        <location filename="../app/cli/dispatcher.cpp" line="41"/>
         <source>one of: %1</source>
         <translation>次のいずれか: %1</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="88"/>
+        <location filename="../app/cli/dispatcher.cpp" line="89"/>
         <source>Show help for sonopilot or for a command.</source>
         <translation>sonopilot またはコマンドのヘルプを表示します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="89"/>
+        <location filename="../app/cli/dispatcher.cpp" line="90"/>
         <source>Print the version and exit.</source>
         <translation>バージョンを表示して終了します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
         <source>Read configuration from &lt;file&gt;, over the user file.</source>
         <translation>&lt;file&gt; から設定を読み込みます（ユーザーファイルより優先）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
         <source>file</source>
         <translation>ファイル</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>Override one configuration key (repeatable).</source>
         <translation>設定キーを 1 つ上書きします（複数指定可）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>key=value</source>
         <translation>キー=値</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="96"/>
+        <location filename="../app/cli/dispatcher.cpp" line="97"/>
         <source>Usage: sonopilot %1 [options]</source>
         <translation>使い方: sonopilot %1 [オプション]</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="98"/>
+        <location filename="../app/cli/dispatcher.cpp" line="100"/>
         <source>Sonopilot: robot-assisted carotid ultrasound console.</source>
         <translation>Sonopilot: ロボット支援頸動脈超音波コンソール。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="99"/>
+        <location filename="../app/cli/dispatcher.cpp" line="101"/>
         <source>Usage: sonopilot [options] &lt;command&gt; [command options]</source>
         <translation>使い方: sonopilot [オプション] &lt;コマンド&gt; [コマンドのオプション]</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="100"/>
+        <location filename="../app/cli/dispatcher.cpp" line="102"/>
         <source>Commands:</source>
         <translation>コマンド:</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="104"/>
+        <location filename="../app/cli/dispatcher.cpp" line="106"/>
         <source>Run &apos;sonopilot &lt;command&gt; --help&apos; for a command&apos;s options.</source>
-        <translation>コマンドのオプションは 'sonopilot &lt;コマンド&gt; --help' で確認できます。</translation>
+        <translation>コマンドのオプションは &apos;sonopilot &lt;コマンド&gt; --help&apos; で確認できます。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="113"/>
+        <location filename="../app/cli/dispatcher.cpp" line="115"/>
         <source>Try &apos;sonopilot --help&apos;.</source>
-        <translation>'sonopilot --help' を参照してください。</translation>
+        <translation>&apos;sonopilot --help&apos; を参照してください。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="146"/>
+        <location filename="../app/cli/dispatcher.cpp" line="150"/>
         <source>Try &apos;sonopilot %1 --help&apos;.</source>
-        <translation>'sonopilot %1 --help' を参照してください。</translation>
+        <translation>&apos;sonopilot %1 --help&apos; を参照してください。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="149"/>
+        <location filename="../app/cli/dispatcher.cpp" line="153"/>
         <source>error: %1</source>
         <translation>エラー: %1</translation>
     </message>
@@ -195,15 +253,15 @@
     <message>
         <location filename="../app/cli/selfcheck_command.cpp" line="29"/>
         <source>unexpected argument &apos;%1&apos;</source>
-        <translation>予期しない引数 '%1'</translation>
+        <translation>予期しない引数 &apos;%1&apos;</translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="52"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="57"/>
         <source>* = selected by the configuration</source>
         <translation>* = 設定で選択されたもの</translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="55"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="60"/>
         <source>selfcheck: a selected device backend is not ready</source>
         <translation>selfcheck: 選択されたデバイスバックエンドが準備完了ではありません</translation>
     </message>

@@ -18,6 +18,7 @@ public:
         commands_.push_back(makeConfigCommand());
         commands_.push_back(makeBenchCommand());
         commands_.push_back(makeSelfCheckCommand());
+        commands_.push_back(makeDetectCommand());
     }
 
     int run(const QStringList& arguments) {

@@ -111,6 +111,15 @@ private slots:
         QTest::newRow("selfcheck bad interface survives")
             << QStringList{"selfcheck", "--set", "devices.robot.can_interface=nope0"} << 0 << "nope0"
             << "";
+        QTest::newRow("detect without images") << QStringList{"detect"} << 2 << ""
+                                               << "at least one image";
+        QTest::newRow("detect bad roi") << QStringList{"detect", "--roi", "1,2,3", "x.png"} << 2 << ""
+                                        << "--roi";
+        QTest::newRow("detect bad spacing") << QStringList{"detect", "--spacing-mm", "-1", "x.png"} << 2 << ""
+                                            << "--spacing-mm";
+        QTest::newRow("detect bad roi in config")
+            << QStringList{"detect", "--set", "ultrasound.roi=left", "x.png"} << 2 << ""
+            << "ultrasound.roi";
         QTest::newRow("selfcheck required but not ready")
             << QStringList{"selfcheck", "--require-ready"} << 1 << "unavailable"
             << "not ready";
@@ -149,7 +158,7 @@ private slots:
 
     void helpListsEveryCommand() {
         const auto r = run({"--help"});
-        for (const auto& c : {"config", "bench", "selfcheck"}) {
+        for (const auto& c : {"config", "bench", "selfcheck", "detect"}) {
             QVERIFY2(r.out.contains(QString("  ") + c), c);
         }
     }
@@ -225,6 +234,65 @@ private slots:
         }
         QVERIFY(j["records_per_s"].get<double>() > 0.0);
         QVERIFY(j["push_p50_ns"].get<double>() <= j["push_p99_ns"].get<double>());
+    }
+
+    void detectPrintsJsonLinesWithEveryField() {
+        const QString images = SONOPILOT_SHARED_DATA "/carotid-cy/images/";
+        const QString overlays = home_.path() + "/overlays";
+        const auto r = run({"detect", "--spacing-mm", "0.06", "--overlay", overlays, images + "AAAAA.png",
+                            images + "AAAIO.png", images + "AAAMS.png"});
+        QVERIFY2(r.code == 0, qPrintable(r.err));
+        const auto lines = r.out.trimmed().split('\n');
+        QCOMPARE(lines.size(), 3);
+        for (const auto& line : lines) {
+            const auto j = nlohmann::json::parse(line.toStdString());
+            for (const char* key : {"image", "ok", "cca", "clear", "penalty", "columns", "diameter_mm",
+                                    "diameter_px", "near_wall", "far_wall", "far_li", "far_ma", "near_li",
+                                    "intima_score", "imt_px", "imt_mm", "roi", "time_ms"}) {
+                QVERIFY2(j.contains(key), key);
+            }
+            QVERIFY(j["ok"].get<bool>());
+            QVERIFY(j["cca"].get<bool>());
+            QVERIFY(j["diameter_mm"].is_number());
+            QVERIFY(j["far_li"].size() >= 10);
+            QCOMPARE(j["far_li"][0].size(), 2U);  // [x, y] in full-frame pixels
+            QCOMPARE(j["roi"].size(), 4U);
+            QVERIFY(j["far_li"][0][1].get<double>() > j["roi"][1].get<double>());
+        }
+        QCOMPARE(QDir(overlays).entryList({"*.png"}).size(), 3);
+    }
+
+    void detectWithoutSpacingGivesPixelsOnly() {
+        const auto r = run({"detect", SONOPILOT_SHARED_DATA "/carotid-cy/images/AAAAA.png"});
+        QCOMPARE(r.code, 0);
+        const auto j = nlohmann::json::parse(r.out.toStdString());
+        QVERIFY(j["diameter_mm"].is_null());
+        QVERIFY(j["imt_mm"].is_null());
+        QVERIFY(j["imt_px"].is_number());
+        QVERIFY(j["diameter_px"].is_number());
+    }
+
+    void detectFixedRoi() {
+        const auto r =
+            run({"detect", "--roi", "120,60,560,440", SONOPILOT_SHARED_DATA "/carotid-cy/images/AAAAA.png"});
+        QCOMPARE(r.code, 0);
+        const auto j = nlohmann::json::parse(r.out.toStdString());
+        QCOMPARE(j["roi"], nlohmann::json::parse("[120,60,560,440]"));
+    }
+
+    void detectReportsBadFilesAndGoesOn() {
+        const auto bad = writeFile("not-an-image.png", "plain text, not a PNG");
+        const auto r = run({"detect", bad, home_.path() + "/missing.png",
+                            SONOPILOT_SHARED_DATA "/carotid-cy/images/AAAAA.png"});
+        QCOMPARE(r.code, 1);
+        const auto lines = r.out.trimmed().split('\n');
+        QCOMPARE(lines.size(), 3);
+        for (int i = 0; i < 2; ++i) {
+            const auto j = nlohmann::json::parse(lines[i].toStdString());
+            QCOMPARE(j["ok"].get<bool>(), false);
+            QVERIFY(j["error"].is_string());
+        }
+        QVERIFY(nlohmann::json::parse(lines[2].toStdString())["ok"].get<bool>());
     }
 
     void japaneseTranslationIsUsed() {

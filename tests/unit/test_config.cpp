@@ -190,6 +190,15 @@ private slots:
         QTest::newRow("string that looks like a number") << "devices.robot.can_interface=1"
                                                          << "devices.robot.can_interface"
                                                          << R"("1")";
+        QTest::newRow("fixed roi") << "ultrasound.roi=10,20,600,400"
+                                   << "ultrasound.roi"
+                                   << R"("10,20,600,400")";
+        QTest::newRow("spacing") << "ultrasound.spacing_mm=0.06"
+                                 << "ultrasound.spacing_mm"
+                                 << "0.06";
+        QTest::newRow("spacing back to unknown") << "ultrasound.spacing_mm=null"
+                                                 << "ultrasound.spacing_mm"
+                                                 << "null";
         QTest::newRow("path with equals sign") << "devices.ultrasound.folder=/data/a=b"
                                                << "devices.ultrasound.folder"
                                                << R"("/data/a=b")";

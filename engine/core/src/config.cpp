@@ -109,7 +109,7 @@ bool valueMatches(const KeySpec& spec, const nlohmann::json& v) {
             return std::isfinite(n) && n >= spec.min && n <= spec.max;
         }
         case ValueType::String:
-            return v.is_string();
+            return v.is_string() && (!spec.accepts || spec.accepts(v.get<std::string>()));
         case ValueType::Choice:
             return v.is_string() && std::find(spec.choices.begin(), spec.choices.end(),
                                               v.get<std::string>()) != spec.choices.end();
@@ -132,7 +132,7 @@ std::string KeySpec::allowedText() const {
             text = "a number in [" + formatNumber(min) + ", " + formatNumber(max) + "]";
             break;
         case ValueType::String:
-            text = "a string";
+            text = acceptsHelp.empty() ? "a string" : acceptsHelp;
             break;
         case ValueType::Choice: {
             text = "one of ";

@@ -4,6 +4,29 @@
 #include "sonopilot/core/config.hpp"
 
 namespace sonopilot::config {
+namespace {
+
+// "auto", or four unsigned integers separated by commas.
+bool isRoiText(std::string_view text) {
+    if (text == "auto") {
+        return true;
+    }
+    int numbers = 0;
+    bool inNumber = false;
+    for (const char c : text) {
+        if (c >= '0' && c <= '9') {
+            numbers += inNumber ? 0 : 1;
+            inNumber = true;
+        } else if (c == ',' && inNumber) {
+            inNumber = false;
+        } else {
+            return false;
+        }
+    }
+    return inNumber && numbers == 4;
+}
+
+}  // namespace
 
 const Schema& Schema::builtin() {
     static const Schema schema = [] {
@@ -66,6 +89,20 @@ const Schema& Schema::builtin() {
                .min = 0,
                .max = 15,
                .description = "Which connected joystick to use, in SDL's enumeration order."});
+        s.add({.key = "ultrasound.roi",
+               .type = T::String,
+               .defaultValue = "auto",
+               .accepts = isRoiText,
+               .acceptsHelp = "auto, or x,y,w,h in frame pixels",
+               .description = "B-mode image area inside the captured frame: found in each frame, or fixed."});
+        s.add({.key = "ultrasound.spacing_mm",
+               .type = T::Number,
+               .defaultValue = nullptr,
+               .min = 0.001,
+               .max = 5.0,
+               .nullable = true,
+               .description =
+                   "Pixel spacing of the B-mode image in mm per pixel; null: unknown, mm results are null."});
         return s;
     }();
     return schema;

@@ -6,6 +6,7 @@
 // docs/configuration.md documents every key.
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -23,8 +24,10 @@ struct KeySpec {
     nlohmann::json defaultValue;
     double min = 0.0;  ///< inclusive bounds for Integer and Number
     double max = 0.0;
-    std::vector<std::string> choices;  ///< for Choice
-    bool nullable = false;             ///< null is a valid value (meaning "not set")
+    std::vector<std::string> choices;               ///< for Choice
+    bool nullable = false;                          ///< null is a valid value (meaning "not set")
+    std::function<bool(std::string_view)> accepts;  ///< for String: an extra check of the value, if set
+    std::string acceptsHelp;                        ///< what the check allows, for the error message
     std::string description;
 
     /// Human text for what is allowed: "integer in [1, 100]", "one of a, b", "string".

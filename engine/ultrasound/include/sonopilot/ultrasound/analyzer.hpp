@@ -1,0 +1,52 @@
+#pragma once
+// The per-frame B-mode analysis: image area, CCA longitudinal section, LI/MA of both walls with the intima
+// score, skin contact and partial contact. One analyzer per stream: it keeps the previous frame for eq. 4 and
+// owns every buffer, so after the first frames of a size it allocates nothing.
+
+#include <memory>
+#include <optional>
+
+#include <opencv2/core/mat.hpp>
+
+#include "sonopilot/ultrasound/params.hpp"
+#include "sonopilot/ultrasound/results.hpp"
+
+namespace sonopilot::ultrasound {
+
+namespace detail {
+struct Workspace;
+}
+
+class BModeAnalyzer {
+public:
+    explicit BModeAnalyzer(AnalysisParams params = {});
+    ~BModeAnalyzer();
+    BModeAnalyzer(const BModeAnalyzer&) = delete;
+    BModeAnalyzer& operator=(const BModeAnalyzer&) = delete;
+    BModeAnalyzer(BModeAnalyzer&&) noexcept;
+    BModeAnalyzer& operator=(BModeAnalyzer&&) noexcept;
+
+    /// Analyse within a fixed area instead of detecting it (config `ultrasound.roi`); nullopt for auto.
+    void setFixedArea(std::optional<cv::Rect> area);
+    /// Forget the previous frame (a new stream), so the next contact difference is not against a stale frame.
+    void resetStream();
+
+    /// Analyses one frame. `grey` must be CV_8UC1; anything else gives ok = false with the reason, never a
+    /// throw. `spacingMm`: pixel spacing (mm per pixel, square pixels); without it the mm results are empty.
+    /// The reference stays valid until the next call.
+    const FrameAnalysis& analyze(const cv::Mat& grey, std::optional<double> spacingMm);
+
+    [[nodiscard]] const AnalysisParams& params() const noexcept { return params_; }
+
+private:
+    AnalysisParams params_;
+    std::optional<cv::Rect> fixedArea_;
+    FrameAnalysis result_;
+    std::unique_ptr<detail::Workspace> ws_;
+};
+
+/// Relative diameter change from `before` to `after` (positive when the vessel got narrower), the cue that
+/// tells the compressible IJV from the CCA. Nullopt unless both found a vessel.
+[[nodiscard]] std::optional<double> compressibility(const CcaResult& before, const CcaResult& after);
+
+}  // namespace sonopilot::ultrasound

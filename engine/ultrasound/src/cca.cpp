@@ -1,0 +1,492 @@
+// CCA longitudinal section: eq. 1 (dark runs on sampled columns), eq. 2 (grouping and penalty) and the
+// iterative threshold growth of section III.B.
+//
+// Departures from the paper, each because of what real images do:
+// - The growth threshold rises from the column mean T_f(x) towards a cap at lumen + 35% of (wall - lumen),
+// taken
+//   from the band itself, in 30 equal steps. The paper's +1 grey level a step depends on gain and, on bright
+//   images, carries the contour through the intima into the media.
+// - A band must look like a longitudinal section, not just be dark: it must cover much of the width, keep a
+//   nearly constant diameter (a transverse vessel or an oval gap narrows at its ends), and have echogenic
+//   tissue beyond both walls (the paper's suggested cure for the dark gaps of Fig. 8b).
+// - Neighbouring columns are linked when their bottoms are within `gap` and the runs overlap; one missing
+//   column may be bridged (it still costs a penalty point), so a single speckle does not split the lumen;
+//   runs also link when their tops continue, since a leak through a faint far wall moves only the bottom.
+// - Among valid bands within 10% of the width of the lowest penalty, the one with the brightest tissue beyond
+// its
+//   walls is chosen: artery walls (intima-media-adventitia) are thicker and more echogenic than a vein's.
+
+#include <numeric>
+
+#include "internal.hpp"
+
+namespace sonopilot::ultrasound::detail {
+namespace {
+
+int findRoot(std::vector<int>& parent, int i) {
+    while (parent[static_cast<std::size_t>(i)] != i) {
+        parent[static_cast<std::size_t>(i)] =
+            parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+        i = parent[static_cast<std::size_t>(i)];
+    }
+    return i;
+}
+
+void unite(std::vector<int>& parent, int a, int b) {
+    a = findRoot(parent, a);
+    b = findRoot(parent, b);
+    if (a != b) {
+        parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    }
+}
+
+// Smoothed profiles along every sampled column: a (2r+1) x (2r+1) box mean. Rows outer, columns inner, so the
+// frame is read once, in order.
+void sampleProfiles(const Geometry& g, int r, CcaWorkspace& ws) {
+    const cv::Mat& roi = g.roi;
+    const int h = roi.rows;
+    const int n = static_cast<int>(ws.columnX.size());
+    ws.height = h;
+    ws.profiles.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(h));
+    ws.columnMean.resize(static_cast<std::size_t>(n));
+    ws.rowSum.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(h));
+    ws.boxStart.resize(static_cast<std::size_t>(n));
+    ws.boxStride =
+        std::max(1, r);  // taps r apart across the box: about one speckle apart, so they are independent
+    ws.boxTaps.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+        const int xa = std::max(0, ws.columnX[static_cast<std::size_t>(i)] - r);
+        const int xb = std::min(roi.cols - 1, ws.columnX[static_cast<std::size_t>(i)] + r);
+        ws.boxStart[static_cast<std::size_t>(i)] = xa;
+        ws.boxTaps[static_cast<std::size_t>(i)] = (xb - xa) / ws.boxStride + 1;
+    }
+    for (int y = 0; y < h; ++y) {
+        const unsigned char* row = roi.ptr<unsigned char>(y);
+        for (int i = 0; i < n; ++i) {
+            const unsigned char* p = row + ws.boxStart[static_cast<std::size_t>(i)];
+            const int taps = ws.boxTaps[static_cast<std::size_t>(i)];
+            int s = 0;
+            for (int t = 0; t < taps; ++t) {
+                s += p[t * ws.boxStride];
+            }
+            ws.rowSum[static_cast<std::size_t>(i) * h + y] = s;
+        }
+    }
+    for (int i = 0; i < n; ++i) {
+        const int taps = ws.boxTaps[static_cast<std::size_t>(i)];
+        const int* sums = ws.rowSum.data() + static_cast<std::size_t>(i) * h;
+        float* out = ws.profiles.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(h);
+        int acc = 0;
+        int lo = 0;
+        int hi = -1;
+        double total = 0.0;
+        for (int y = 0; y < h; ++y) {
+            const int want0 = std::max(0, y - r);
+            const int want1 = std::min(h - 1, y + r);
+            while (hi < want1) {
+                acc += sums[++hi];
+            }
+            while (lo < want0) {
+                acc -= sums[lo++];
+            }
+            out[y] = static_cast<float>(acc) / static_cast<float>((hi - lo + 1) * taps);
+            total += out[y];
+        }
+        ws.columnMean[static_cast<std::size_t>(i)] = static_cast<float>(total / h);
+    }
+}
+
+// Eq. 1 on every sampled column, at threshold T_f(x) = column mean.
+void extractRuns(int minRun, CcaWorkspace& ws) {
+    const int n = static_cast<int>(ws.columnX.size());
+    const int h = ws.height;
+    ws.runs.resize(static_cast<std::size_t>(n) * kMaxRunsPerColumn);
+    ws.runCount.assign(static_cast<std::size_t>(n), 0);
+    for (int i = 0; i < n; ++i) {
+        const float* p = ws.profile(i);
+        const float t = ws.columnMean[static_cast<std::size_t>(i)];
+        int y = 0;
+        while (y < h) {
+            if (p[y] >= t) {
+                ++y;
+                continue;
+            }
+            const int y0 = y;
+            while (y < h && p[y] < t) {
+                ++y;
+            }
+            int& count = ws.runCount[static_cast<std::size_t>(i)];
+            if (y - y0 > minRun && y < h &&
+                count < kMaxRunsPerColumn) {  // longer than min L, not at the bottom
+                ws.runs[static_cast<std::size_t>(i * kMaxRunsPerColumn + count++)] = Run{y0, y, -1};
+            }
+        }
+    }
+}
+
+// Runs continue each other when they overlap and either boundary continues (a faint far wall in one column
+// moves only the bottom), but a run twice as long as its neighbour has leaked into another band and only
+// links by its bottom.
+bool linked(const Run& a, const Run& b, int gap) {
+    if (!(a.y0 < b.y1 && b.y0 < a.y1)) {
+        return false;
+    }
+    if (std::abs(a.y1 - b.y1) < gap) {
+        return true;  // eq. 2's criterion: the bottoms continue
+    }
+    // The tops continue and the lengths are alike: not a run that leaked into a neighbouring dark band.
+    const int la = a.y1 - a.y0;
+    const int lb = b.y1 - b.y0;
+    return std::abs(a.y0 - b.y0) < gap && 3 * std::min(la, lb) >= 2 * std::max(la, lb);
+}
+
+// Eq. 2: a point for every neighbouring pair of columns that is not continuous.
+int penaltyOf(const CcaWorkspace::Band& band, int gap) {
+    const int n = static_cast<int>(band.y0.size());
+    int penalty = 0;
+    for (int i = 0; i + 1 < n; ++i) {
+        const int a = band.y1[static_cast<std::size_t>(i)];
+        const int b = band.y1[static_cast<std::size_t>(i + 1)];
+        penalty += (a < 0 || b < 0 || std::abs(a - b) >= gap) ? 1 : 0;
+    }
+    return penalty;
+}
+
+double bandMean(const float* p, int y0, int y1, int h) {
+    y0 = std::clamp(y0, 0, h);
+    y1 = std::clamp(y1, 0, h);
+    return y1 > y0 ? mean(p + y0, p + y1) : -1.0;
+}
+
+// The measures of one band that decide whether it is a longitudinal CCA section.
+LumenCandidate describe(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws,
+                        const CcaWorkspace::Band& band, int gap) {
+    LumenCandidate c;
+    std::vector<float>& diameters = ws.scratch;
+    diameters.clear();
+    const int n = static_cast<int>(band.y0.size());
+    const int h = ws.height;
+    const int wallBand = g.px(1.0);
+    double sumD = 0.0;
+    double sumDepth = 0.0;
+    double sumX = 0.0;
+    double lumen = 0.0;
+    double far = 0.0;
+    double nearSum = 0.0;
+    int nearCount = 0;
+    int first = -1;
+    int last = -1;
+    for (int i = 0; i < n; ++i) {
+        const int y0 = band.y0[static_cast<std::size_t>(i)];
+        const int y1 = band.y1[static_cast<std::size_t>(i)];
+        if (y1 < 0) {
+            continue;
+        }
+        first = first < 0 ? i : first;
+        last = i;
+        ++c.columns;
+        const double d = y1 - y0;
+        sumD += d;
+        diameters.push_back(static_cast<float>(d));
+        sumDepth += 0.5 * (y0 + y1);
+        sumX += ws.columnX[static_cast<std::size_t>(i)];
+        const float* p = ws.profile(i);
+        lumen += mean(p + y0, p + y1);
+        far += std::max(0.0, bandMean(p, y1, y1 + wallBand, h));
+        const double nearMean = bandMean(p, y0 - wallBand, y0, h);
+        if (y0 >= wallBand / 2 && nearMean >= 0.0) {
+            nearSum += nearMean;
+            ++nearCount;
+        }
+    }
+    if (c.columns == 0) {
+        c.rejected = "empty";
+        return c;
+    }
+    const double k = c.columns;
+    c.penalty = penaltyOf(band, gap);
+    c.diameterPx = sumD / k;
+    // Interquartile spread over the median: robust to the few columns where the run leaks or is cut short.
+    std::sort(diameters.begin(), diameters.end());
+    const auto quartile = [&](double q) {
+        return diameters[static_cast<std::size_t>(q * static_cast<double>(diameters.size() - 1))];
+    };
+    c.diameterVariation = (quartile(0.75) - quartile(0.25)) / std::max(1.0F, quartile(0.5));
+    c.centre =
+        cv::Point2f(static_cast<float>(sumX / k + g.offset.x), static_cast<float>(sumDepth / k + g.offset.y));
+    c.lumenMean = lumen / k;
+    const double farMean = far / k;
+    const double nearMean =
+        nearCount > 0 ? nearSum / nearCount : farMean;  // no room above: judge by the far wall
+    c.wallRatio = std::min(farMean, nearMean) / std::max(1.0, c.lumenMean);
+    c.wallContrast = std::min(farMean, nearMean) / std::max(1.0, ws.tissueLevel);
+
+    const double coverage = static_cast<double>(last - first + 1) / n;
+    const double diameterMm = c.diameterPx * g.spacingMm;
+    if (coverage < params.minCoverageFraction) {
+        c.rejected = "too short across the image for a longitudinal section (transverse vessel or small gap)";
+    } else if (diameterMm < params.minDiameterMm) {
+        c.rejected = "too narrow for a carotid lumen";
+    } else if (diameterMm > params.maxDiameterMm) {
+        c.rejected = "too wide for a carotid lumen";
+    } else if (c.diameterVariation > params.maxDiameterVariation) {
+        c.rejected = "walls not parallel: the diameter varies along the band (oval or irregular gap)";
+    } else if (c.wallRatio < params.minWallToLumenRatio || c.wallContrast < params.minWallContrast) {
+        c.rejected = "no echogenic wall beyond the contour: a dark gap in tissue, not a vessel";
+    }
+    c.longitudinal = c.rejected == nullptr;
+    return c;
+}
+
+// The iterative growth of section III.B on the chosen band: returns the chosen step.
+int grow(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws, const LumenCandidate& chosen,
+         int gap) {
+    const int n = static_cast<int>(ws.columnX.size());
+    const int h = ws.height;
+    const int wallBand = g.px(1.0);
+    // The far-wall level: mean over 1 mm beyond the initial contour, over the band's columns.
+    double wall = 0.0;
+    int count = 0;
+    for (int i = 0; i < n; ++i) {
+        const int y1 = ws.best.y1[static_cast<std::size_t>(i)];
+        if (y1 >= 0) {
+            wall += std::max(0.0, bandMean(ws.profile(i), y1, y1 + wallBand, h));
+            ++count;
+        }
+    }
+    wall /= std::max(1, count);
+    const double cap = chosen.lumenMean + params.growthCapFraction * (wall - chosen.lumenMean);
+
+    auto& cur = ws.grown;
+    cur = ws.best;
+    double bestScore = -1e18;
+    int bestStep = 0;
+    for (int k = 0; k < params.growthSteps; ++k) {
+        const double f = params.growthSteps > 1 ? static_cast<double>(k) / (params.growthSteps - 1) : 0.0;
+        double sumD = 0.0;
+        int present = 0;
+        for (int i = 0; i < n; ++i) {
+            auto& y0 = cur.y0[static_cast<std::size_t>(i)];
+            auto& y1 = cur.y1[static_cast<std::size_t>(i)];
+            if (y1 < 0) {
+                continue;
+            }
+            const double start = std::min<double>(ws.columnMean[static_cast<std::size_t>(i)], cap);
+            const auto t = static_cast<float>(start + f * (cap - start));
+            const float* p = ws.profile(i);
+            while (y0 > 0 && p[y0 - 1] < t) {
+                --y0;
+            }
+            while (y1 < h && p[y1] < t) {
+                ++y1;
+            }
+            if (y1 >= h) {  // leaked to the bottom: this column is lost from now on
+                y0 = -1;
+                y1 = -1;
+                continue;
+            }
+            sumD += y1 - y0;
+            ++present;
+        }
+        const double diameter = present > 0 ? sumD / present : 0.0;
+        const double score = diameter - penaltyOf(cur, gap);
+        if (score > bestScore) {
+            bestScore = score;
+            bestStep = k;
+            ws.best = cur;
+        }
+    }
+    return bestStep;
+}
+
+// 3-point median, then 3-point mean, over the columns where the band is present.
+void smoothContour(const std::vector<int>& y, std::vector<float>& out, std::vector<float>& scratch) {
+    const int n = static_cast<int>(y.size());
+    out.assign(static_cast<std::size_t>(n), std::nanf(""));
+    scratch.assign(static_cast<std::size_t>(n), std::nanf(""));
+    for (int i = 0; i < n; ++i) {
+        if (y[static_cast<std::size_t>(i)] < 0) {
+            continue;
+        }
+        const auto at = [&](int j) {
+            return j >= 0 && j < n && y[static_cast<std::size_t>(j)] >= 0
+                       ? static_cast<float>(y[static_cast<std::size_t>(j)])
+                       : std::nanf("");
+        };
+        const float a = at(i - 1);
+        const float b = at(i);
+        const float c = at(i + 1);
+        // Median of the present ones among the column and its two neighbours (b is present).
+        float m = b;
+        if (!std::isnan(a) && !std::isnan(c)) {
+            m = std::max(std::min(a, b), std::min(std::max(a, b), c));
+        }
+        scratch[static_cast<std::size_t>(i)] = m;
+    }
+    for (int i = 0; i < n; ++i) {
+        if (std::isnan(scratch[static_cast<std::size_t>(i)])) {
+            continue;
+        }
+        float s = 0.0F;
+        int m = 0;
+        for (int j = std::max(0, i - 1); j <= std::min(n - 1, i + 1); ++j) {
+            if (!std::isnan(scratch[static_cast<std::size_t>(j)])) {
+                s += scratch[static_cast<std::size_t>(j)];
+                ++m;
+            }
+        }
+        out[static_cast<std::size_t>(i)] = s / static_cast<float>(m);
+    }
+}
+
+}  // namespace
+
+void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws, CcaResult& out) {
+    out.cca = false;
+    out.clear = false;
+    out.penalty = 0;
+    out.columns = 0;
+    out.diameterPx = 0.0;
+    out.diameterMm.reset();
+    out.growthStep = 0;
+    out.nearWall.clear();
+    out.farWall.clear();
+    out.candidates.clear();
+    out.reason = nullptr;
+
+    const int step = std::max(1, params.columnStepPx);
+    ws.columnX.clear();
+    for (int x = step / 2; x < g.roi.cols; x += step) {
+        ws.columnX.push_back(x);
+    }
+    const int n = static_cast<int>(ws.columnX.size());
+    out.totalColumns = n;
+    if (n < 3 || g.roi.rows < 8) {
+        out.reason = "image area too small";
+        return;
+    }
+    sampleProfiles(g, std::max(1, g.px(params.smoothMm)), ws);
+    ws.scratch.assign(ws.columnMean.begin(), ws.columnMean.end());
+    ws.tissueLevel = median(ws.scratch, ws.scratch.size());
+    extractRuns(g.px(params.minRunMm), ws);
+
+    // Group runs whose bottoms are close in neighbouring columns (or across one missing column).
+    const int gap = std::max(2, g.px(params.gapMm));
+    const std::size_t total = ws.runs.size();
+    ws.parent.resize(total);
+    std::iota(ws.parent.begin(), ws.parent.end(), 0);
+    for (int i = 0; i < n; ++i) {
+        for (int a = 0; a < ws.runCount[static_cast<std::size_t>(i)]; ++a) {
+            const int ia = i * kMaxRunsPerColumn + a;
+            for (int skip = 1; skip <= 2 && i + skip < n; ++skip) {
+                for (int b = 0; b < ws.runCount[static_cast<std::size_t>(i + skip)]; ++b) {
+                    const int ib = (i + skip) * kMaxRunsPerColumn + b;
+                    if (linked(ws.runs[static_cast<std::size_t>(ia)], ws.runs[static_cast<std::size_t>(ib)],
+                               gap * skip)) {
+                        unite(ws.parent, ia, ib);
+                    }
+                }
+            }
+        }
+    }
+    // One band per group: in each column the group's longest run.
+    ws.bandRoots.clear();
+    std::size_t bandsUsed = 0;
+    for (int i = 0; i < n; ++i) {
+        for (int a = 0; a < ws.runCount[static_cast<std::size_t>(i)]; ++a) {
+            const int ia = i * kMaxRunsPerColumn + a;
+            const int root = findRoot(ws.parent, ia);
+            auto it = std::find(ws.bandRoots.begin(), ws.bandRoots.end(), root);
+            std::size_t b = static_cast<std::size_t>(it - ws.bandRoots.begin());
+            if (it == ws.bandRoots.end()) {
+                ws.bandRoots.push_back(root);
+                b = bandsUsed++;
+                if (ws.bands.size() < bandsUsed) {
+                    ws.bands.emplace_back();
+                }
+                auto& band = ws.bands[b];
+                band.y0.assign(static_cast<std::size_t>(n), -1);
+                band.y1.assign(static_cast<std::size_t>(n), -1);
+                band.seed.assign(static_cast<std::size_t>(n), -1);
+            }
+            auto& band = ws.bands[b];
+            const Run& r = ws.runs[static_cast<std::size_t>(ia)];
+            const auto ci = static_cast<std::size_t>(i);
+            if (band.y1[ci] < 0 || r.y1 - r.y0 > band.y1[ci] - band.y0[ci]) {
+                band.y0[ci] = r.y0;
+                band.y1[ci] = r.y1;
+                band.seed[ci] = (r.y0 + r.y1) / 2;
+            }
+        }
+    }
+
+    // Describe every band with at least two columns; choose.
+    int chosen = -1;
+    int bestPenalty = n;
+    ws.candidateBand.clear();
+    for (std::size_t b = 0; b < bandsUsed; ++b) {
+        int cols = 0;
+        for (const int y1 : ws.bands[b].y1) {
+            cols += y1 >= 0 ? 1 : 0;
+        }
+        if (cols < 2) {
+            continue;
+        }
+        out.candidates.push_back(describe(g, params, ws, ws.bands[b], gap));
+        ws.candidateBand.push_back(static_cast<int>(b));
+        if (out.candidates.back().longitudinal) {
+            bestPenalty = std::min(bestPenalty, out.candidates.back().penalty);
+        }
+    }
+    const int tolerance = std::max(1, n / 10);
+    double bestRatio = -1.0;
+    for (std::size_t c = 0; c < out.candidates.size(); ++c) {
+        const auto& cand = out.candidates[c];
+        if (cand.longitudinal && cand.penalty <= bestPenalty + tolerance && cand.wallRatio > bestRatio) {
+            bestRatio = cand.wallRatio;
+            chosen = static_cast<int>(c);
+        }
+    }
+    if (chosen < 0) {
+        // Report the most continuous band's reason.
+        std::sort(out.candidates.begin(), out.candidates.end(),
+                  [](const LumenCandidate& a, const LumenCandidate& b) { return a.penalty < b.penalty; });
+        out.reason =
+            out.candidates.empty() ? "no dark band below the column threshold" : out.candidates[0].rejected;
+        return;
+    }
+    ws.best = ws.bands[static_cast<std::size_t>(ws.candidateBand[static_cast<std::size_t>(chosen)])];
+    std::swap(out.candidates[0], out.candidates[static_cast<std::size_t>(chosen)]);
+    std::sort(out.candidates.begin() + 1, out.candidates.end(),
+              [](const LumenCandidate& a, const LumenCandidate& b) { return a.penalty < b.penalty; });
+
+    out.growthStep = grow(g, params, ws, out.candidates[0], gap);
+    const auto& best = ws.best;
+    out.penalty = penaltyOf(best, gap);
+    double sumD = 0.0;
+    for (int i = 0; i < n; ++i) {
+        if (best.y1[static_cast<std::size_t>(i)] >= 0) {
+            ++out.columns;
+            sumD += best.y1[static_cast<std::size_t>(i)] - best.y0[static_cast<std::size_t>(i)];
+        }
+    }
+    out.diameterPx = out.columns > 0 ? sumD / out.columns : 0.0;
+    out.cca = out.columns >= 2;
+    out.clear = out.cca && out.penalty < params.clearPenaltyFraction * n;
+
+    // Smoothed contours: the near wall's lumen edge is y0 - 1/2, the far wall's y1 - 1/2.
+    const auto emitContour = [&](const std::vector<int>& rows, Polyline& line) {
+        smoothContour(rows, ws.scratch, ws.scratch2);
+        for (int i = 0; i < n; ++i) {
+            const float y = ws.scratch[static_cast<std::size_t>(i)];
+            if (!std::isnan(y)) {
+                line.emplace_back(static_cast<float>(ws.columnX[static_cast<std::size_t>(i)] + g.offset.x),
+                                  y - 0.5F + static_cast<float>(g.offset.y));
+            }
+        }
+    };
+    emitContour(best.y0, out.nearWall);
+    emitContour(best.y1, out.farWall);
+}
+
+}  // namespace sonopilot::ultrasound::detail

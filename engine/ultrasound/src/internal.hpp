@@ -1,0 +1,128 @@
+#pragma once
+// Buffers and helpers shared by the analysis stages. Every buffer is sized on the first frame of a size and
+// reused.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "sonopilot/ultrasound/params.hpp"
+#include "sonopilot/ultrasound/results.hpp"
+
+namespace sonopilot::ultrasound::detail {
+
+/// Working geometry of one frame: the area view and the spacing used to turn mm parameters into pixels.
+struct Geometry {
+    cv::Mat roi;       ///< view into the frame (no copy)
+    cv::Point offset;  ///< area's top-left in the frame
+    double spacingMm = 0.1;
+    bool spacingKnown = false;  ///< given by the caller; otherwise assumed, and no mm result is reported
+    [[nodiscard]] int px(double mm) const {
+        return std::max(1, static_cast<int>(std::lround(mm / spacingMm)));
+    }
+};
+
+struct AreaWorkspace {
+    std::vector<int> columnCounts;
+    std::vector<std::uint16_t> columnCounts16;
+    std::vector<int> rowCounts;
+    std::array<int, 256> histogram{};
+    int noiseFloor = 0;  ///< grey level separating background from image content, found by the area detector
+};
+
+/// A dark vertical run on a sampled column: rows [y0, y1).
+struct Run {
+    int y0 = 0;
+    int y1 = 0;
+    int label = -1;
+};
+
+inline constexpr int kMaxRunsPerColumn = 12;
+
+struct CcaWorkspace {
+    std::vector<int> columnX;       ///< x of each sampled column, in area pixels
+    std::vector<float> profiles;    ///< smoothed intensity, column-major: profiles[i * height + y]
+    std::vector<float> columnMean;  ///< T_f(x) of eq. 1
+    std::vector<int> rowSum;        ///< scratch for the smoothing
+    std::vector<int> boxStart;      ///< first pixel of each column's smoothing box
+    std::vector<int> boxTaps;       ///< pixels summed per row in the box
+    int boxStride = 1;              ///< distance between summed pixels
+    double tissueLevel = 0.0;       ///< median of the column means: the frame's typical brightness
+    std::vector<Run> runs;          ///< kMaxRunsPerColumn per column
+    std::vector<int> runCount;
+    std::vector<int> parent;  ///< union-find over runs
+    // One band (a candidate, or the growth of the chosen one): per column, the run or -1 where absent.
+    struct Band {
+        std::vector<int> y0;
+        std::vector<int> y1;
+        std::vector<int> seed;
+    };
+    std::vector<Band> bands;
+    std::vector<int> bandRoots;      ///< union-find root of each band
+    std::vector<int> candidateBand;  ///< band index of each candidate
+    Band grown;
+    Band best;
+    std::vector<float> scratch;
+    std::vector<float> scratch2;
+    int height = 0;
+    [[nodiscard]] const float* profile(int i) const {
+        return profiles.data() + static_cast<std::size_t>(i) * height;
+    }
+};
+
+struct WallWorkspace {
+    std::vector<float> base;      ///< contour y per pixel column
+    std::vector<int> rowSums;     ///< horizontal running sums over the band's rows
+    std::vector<int> gradient;    ///< outward gradient down one column of the band
+    std::vector<int> columnSums;  ///< box sums down one column of the band
+    std::array<std::vector<float>, 2>
+        candidateY;  ///< per pixel column: up to two interface candidates, NaN if none
+    std::array<std::vector<int>, 2> chain;
+    std::vector<int> chainLength;
+    std::vector<float> liY;
+    std::vector<float> maY;
+    std::vector<float> window;
+};
+
+struct ContactWorkspace {
+    cv::Mat previous;
+    bool havePrevious = false;
+    std::vector<float> columnMeans;
+    std::vector<float> sorted;
+};
+
+/// Mean of a float range.
+[[nodiscard]] inline double mean(const float* begin, const float* end) {
+    if (begin == end) {
+        return 0.0;
+    }
+    double s = 0.0;
+    for (const float* p = begin; p != end; ++p) {
+        s += *p;
+    }
+    return s / static_cast<double>(end - begin);
+}
+
+/// Median of up to scratch.size() values, reordering the scratch copy only.
+[[nodiscard]] inline float median(std::vector<float>& scratch, std::size_t n) {
+    if (n == 0) {
+        return std::nanf("");
+    }
+    const auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(n / 2);
+    std::nth_element(scratch.begin(), mid, scratch.begin() + static_cast<std::ptrdiff_t>(n));
+    return *mid;
+}
+
+// Stage entry points (one file each).
+ImageArea detectImageArea(const cv::Mat& grey, const AnalysisParams& params, AreaWorkspace& ws);
+void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws, CcaResult& out);
+void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorkspace& cca,
+                const CcaResult& result, bool farWall, WallWorkspace& ws, WallLayers& out);
+void detectContact(const Geometry& g, const AnalysisParams& params, int noiseFloor, ContactWorkspace& ws,
+                   ContactResult& contact, PartialContact& partial);
+
+}  // namespace sonopilot::ultrasound::detail
