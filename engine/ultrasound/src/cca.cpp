@@ -51,6 +51,8 @@ void sampleProfiles(const Geometry& g, int r, CcaWorkspace& ws) {
     ws.columnMean.resize(static_cast<std::size_t>(n));
     ws.rowSum.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(h));
     ws.boxStart.resize(static_cast<std::size_t>(n));
+    ws.prefix.resize(static_cast<std::size_t>(h) + 1);
+    ws.reciprocal.resize(static_cast<std::size_t>(2 * r + 2));
     ws.boxStride =
         std::max(1, r);  // taps r apart across the box: about one speckle apart, so they are independent
     ws.boxTaps.resize(static_cast<std::size_t>(n));
@@ -65,9 +67,14 @@ void sampleProfiles(const Geometry& g, int r, CcaWorkspace& ws) {
         for (int i = 0; i < n; ++i) {
             const unsigned char* p = row + ws.boxStart[static_cast<std::size_t>(i)];
             const int taps = ws.boxTaps[static_cast<std::size_t>(i)];
+            const int stride = ws.boxStride;
             int s = 0;
-            for (int t = 0; t < taps; ++t) {
-                s += p[t * ws.boxStride];
+            if (taps == 3) {  // the usual case, unrolled
+                s = p[0] + p[stride] + p[2 * stride];
+            } else {
+                for (int t = 0; t < taps; ++t) {
+                    s += p[t * stride];
+                }
             }
             ws.rowSum[static_cast<std::size_t>(i) * h + y] = s;
         }
@@ -76,20 +83,21 @@ void sampleProfiles(const Geometry& g, int r, CcaWorkspace& ws) {
         const int taps = ws.boxTaps[static_cast<std::size_t>(i)];
         const int* sums = ws.rowSum.data() + static_cast<std::size_t>(i) * h;
         float* out = ws.profiles.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(h);
-        int acc = 0;
-        int lo = 0;
-        int hi = -1;
+        // Vertical box by prefix sums; one reciprocal per window size instead of a division per sample.
+        int* prefix = ws.prefix.data();
+        prefix[0] = 0;
+        for (int y = 0; y < h; ++y) {
+            prefix[y + 1] = prefix[y] + sums[y];
+        }
+        for (int k = 1; k <= 2 * r + 1; ++k) {
+            ws.reciprocal[static_cast<std::size_t>(k)] = 1.0F / static_cast<float>(k * taps);
+        }
         double total = 0.0;
         for (int y = 0; y < h; ++y) {
-            const int want0 = std::max(0, y - r);
-            const int want1 = std::min(h - 1, y + r);
-            while (hi < want1) {
-                acc += sums[++hi];
-            }
-            while (lo < want0) {
-                acc -= sums[lo++];
-            }
-            out[y] = static_cast<float>(acc) / static_cast<float>((hi - lo + 1) * taps);
+            const int lo = std::max(0, y - r);
+            const int hi = std::min(h - 1, y + r);
+            out[y] = static_cast<float>(prefix[hi + 1] - prefix[lo]) *
+                     ws.reciprocal[static_cast<std::size_t>(hi - lo + 1)];
             total += out[y];
         }
         ws.columnMean[static_cast<std::size_t>(i)] = static_cast<float>(total / h);
@@ -391,25 +399,25 @@ void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws
     }
     // One band per group: in each column the group's longest run.
     ws.bandRoots.clear();
+    ws.bandOfRoot.assign(total, -1);
     std::size_t bandsUsed = 0;
     for (int i = 0; i < n; ++i) {
         for (int a = 0; a < ws.runCount[static_cast<std::size_t>(i)]; ++a) {
             const int ia = i * kMaxRunsPerColumn + a;
             const int root = findRoot(ws.parent, ia);
-            auto it = std::find(ws.bandRoots.begin(), ws.bandRoots.end(), root);
-            std::size_t b = static_cast<std::size_t>(it - ws.bandRoots.begin());
-            if (it == ws.bandRoots.end()) {
+            int& bandIndex = ws.bandOfRoot[static_cast<std::size_t>(root)];
+            if (bandIndex < 0) {
                 ws.bandRoots.push_back(root);
-                b = bandsUsed++;
+                bandIndex = static_cast<int>(bandsUsed++);
                 if (ws.bands.size() < bandsUsed) {
                     ws.bands.emplace_back();
                 }
-                auto& band = ws.bands[b];
+                auto& band = ws.bands[static_cast<std::size_t>(bandIndex)];
                 band.y0.assign(static_cast<std::size_t>(n), -1);
                 band.y1.assign(static_cast<std::size_t>(n), -1);
                 band.seed.assign(static_cast<std::size_t>(n), -1);
             }
-            auto& band = ws.bands[b];
+            auto& band = ws.bands[static_cast<std::size_t>(bandIndex)];
             const Run& r = ws.runs[static_cast<std::size_t>(ia)];
             const auto ci = static_cast<std::size_t>(i);
             if (band.y1[ci] < 0 || r.y1 - r.y0 > band.y1[ci] - band.y0[ci]) {

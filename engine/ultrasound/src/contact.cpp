@@ -15,38 +15,30 @@ void detectContact(const Geometry& g, const AnalysisParams& params, int noiseFlo
     const cv::Mat& roi = g.roi;
     const int w = roi.cols;
     const int h = roi.rows;
-    const bool comparable = ws.havePrevious && ws.previous.size() == roi.size();
-    if (!comparable) {
-        ws.previous.create(roi.size(), CV_8UC1);
-    }
+    // Eq. 4's signed sum of I(t) - I(t-1) over the area is the difference of the two frames' sums, so only
+    // the previous sum (and area) is kept, not the previous frame.
+    const bool comparable = ws.havePrevious && ws.previousArea == cv::Rect(g.offset, roi.size());
     ws.columnMeans.assign(static_cast<std::size_t>(w), 0.0F);
-    long long diff = 0;
+    long long sum = 0;
     long long bright = 0;
     const auto floor = static_cast<unsigned char>(std::clamp(noiseFloor, 0, 254));
     for (int y = 0; y < h; ++y) {
         const unsigned char* cur = roi.ptr<unsigned char>(y);
-        unsigned char* prev = ws.previous.ptr<unsigned char>(y);
-        int rowDiff = 0;
         int rowBright = 0;
-        for (int x = 0; x < w; ++x) {
-            rowDiff += static_cast<int>(cur[x]) - static_cast<int>(prev[x]);
-            rowBright += cur[x] > floor ? 1 : 0;
-        }
-        diff += rowDiff;
+        sum += sumAndCountAbove(cur, w, floor, rowBright);
         bright += rowBright;
         if ((y & 3) == 0) {  // column means from every 4th row are enough for an edge band
-            for (int x = 0; x < w; ++x) {
-                ws.columnMeans[static_cast<std::size_t>(x)] += cur[x];
-            }
+            accumulate(cur, w, ws.columnMeans.data());
         }
-        std::copy(cur, cur + w, prev);
     }
     const double pixels = static_cast<double>(w) * h;
-    contact.meanDiff = comparable ? static_cast<double>(diff) / pixels : 0.0;
+    contact.meanDiff = comparable ? static_cast<double>(sum - ws.previousSum) / pixels : 0.0;
     contact.tissueFraction = static_cast<double>(bright) / pixels;
     contact.contactEvent = comparable && contact.meanDiff > params.contactMeanDiff;
     contact.tissueVisible = contact.tissueFraction >= params.tissueFraction;
     ws.havePrevious = true;
+    ws.previousSum = sum;
+    ws.previousArea = cv::Rect(g.offset, roi.size());
 
     partial = PartialContact{};
     if (!contact.tissueVisible || w < 8) {

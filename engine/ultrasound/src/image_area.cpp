@@ -121,10 +121,12 @@ ImageArea detectImageArea(const cv::Mat& grey, const AnalysisParams& params, Are
         int& count = ws.rowCounts[static_cast<std::size_t>(y)];
         if (count < 0) {
             const unsigned char* row = grey.ptr<unsigned char>(y);
-            count = 0;
-            for (int x = x0; x <= x1 && x + 2 < w; x += kSample) {
-                count += textured(row, x);
+            const int end = std::min(x1 + 1, w - 2);
+            int all = 0;
+            for (int x = x0; x < end; ++x) {  // contiguous and branch-free: vectorised
+                all += textured(row, x);
             }
+            count = all / kSample;  // in units of the sampled columns the thresholds count
         }
         return count;
     };

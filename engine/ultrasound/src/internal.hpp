@@ -51,6 +51,8 @@ struct CcaWorkspace {
     std::vector<int> boxStart;      ///< first pixel of each column's smoothing box
     std::vector<int> boxTaps;       ///< pixels summed per row in the box
     int boxStride = 1;              ///< distance between summed pixels
+    std::vector<int> prefix;        ///< vertical prefix sums of one column
+    std::vector<float> reciprocal;  ///< 1 / (window rows x taps), by window rows
     double tissueLevel = 0.0;       ///< median of the column means: the frame's typical brightness
     std::vector<Run> runs;          ///< kMaxRunsPerColumn per column
     std::vector<int> runCount;
@@ -63,6 +65,7 @@ struct CcaWorkspace {
     };
     std::vector<Band> bands;
     std::vector<int> bandRoots;      ///< union-find root of each band
+    std::vector<int> bandOfRoot;     ///< band index of each union-find root, -1 for none yet
     std::vector<int> candidateBand;  ///< band index of each candidate
     Band grown;
     Band best;
@@ -76,7 +79,7 @@ struct CcaWorkspace {
 
 struct WallWorkspace {
     std::vector<float> base;      ///< contour y per pixel column
-    std::vector<int> rowSums;     ///< horizontal running sums over the band's rows
+    std::vector<int> rowSums;     ///< per-row prefix sums over the band's rows
     std::vector<int> gradient;    ///< outward gradient down one column of the band
     std::vector<int> columnSums;  ///< box sums down one column of the band
     std::array<std::vector<float>, 2>
@@ -89,11 +92,32 @@ struct WallWorkspace {
 };
 
 struct ContactWorkspace {
-    cv::Mat previous;
+    long long previousSum = 0;  ///< sum of the previous frame's area, for eq. 4
+    cv::Rect previousArea;
     bool havePrevious = false;
     std::vector<float> columnMeans;
     std::vector<float> sorted;
 };
+
+/// Sum of a row of pixels, and how many of them are above `floor`. Kept apart from the callers' loops so the
+/// compiler vectorises it.
+inline int sumAndCountAbove(const unsigned char* __restrict row, int n, unsigned char floor, int& above) {
+    unsigned sum = 0;
+    unsigned count = 0;
+    for (int x = 0; x < n; ++x) {
+        sum += row[x];
+        count += static_cast<unsigned>(row[x] > floor);
+    }
+    above = static_cast<int>(count);
+    return static_cast<int>(sum);
+}
+
+/// Adds a row of pixels into per-column float accumulators.
+inline void accumulate(const unsigned char* __restrict row, int n, float* __restrict acc) {
+    for (int x = 0; x < n; ++x) {
+        acc[x] += row[x];
+    }
+}
 
 /// Mean of a float range.
 [[nodiscard]] inline double mean(const float* begin, const float* end) {

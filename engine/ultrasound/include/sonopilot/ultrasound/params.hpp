@@ -46,7 +46,8 @@ struct AnalysisParams {
     // ---------------------------------------------------------------------------
     double wallSearchAboveMm = 1.6;   ///< ROI starts this far on the lumen side of the contour (a faint
                                       ///< intima can fall inside the thresholded lumen)
-    double wallSearchBeyondMm = 2.6;  ///< and ends this far into the wall
+    double wallSearchBeyondMm = 2.2;  ///< and ends this far into the wall (LI lies at most ~0.4 mm beyond
+                                      ///< the contour, MA at most maxImt beyond LI)
     double minImtMm = 0.25;           ///< the two interfaces are at least this far apart
     double maxImtMm = 1.8;
     int minContinuousPx = 15;  ///< continuity length threshold (paper gives no value)
