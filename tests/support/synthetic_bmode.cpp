@@ -14,13 +14,17 @@ constexpr float kIntima = 0.75F;
 constexpr float kMedia = 0.12F;
 constexpr float kAdventitia = 1.0F;
 
-// Echogenicity across one wall, by distance d (mm) from the lumen edge outward.
+// Echogenicity across one wall, by distance d (mm) from the lumen edge outward. Without the intima (the plane
+// off the artery's axis) the layers blur into one echo: no intima line and no dark media between.
 float wallProfile(double d, double imt, bool intima) {
     if (d < 0.0) {
         return kLumen;
     }
+    if (!intima) {
+        return d < imt + 0.8 ? 0.7F * kAdventitia : kTissue;
+    }
     if (d < 0.22) {
-        return intima ? kIntima : kMedia;
+        return kIntima;
     }
     if (d < imt) {
         return kMedia;

@@ -11,7 +11,9 @@
 #include <map>
 #include <sstream>
 
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "sonopilot/ultrasound/analyzer.hpp"
 
@@ -92,7 +94,52 @@ double quantile(std::vector<double> v, double q) {
     return v.empty() ? 0.0 : v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
+enum class Transform { None, Gain05, Gain2, Gamma07, Gamma14, Scale640, Mirror };
+
+// The frame as another scanner, gain setting or frame grabber might deliver it; the tracing moves with it.
+cv::Mat transform(const cv::Mat& grey, Transform t, double& sx, double& sy, bool& mirrored) {
+    cv::Mat out = grey.clone();
+    sx = 1.0;
+    sy = 1.0;
+    mirrored = false;
+    const auto gamma = [&](double g) {
+        cv::Mat lut(1, 256, CV_8U);
+        for (int i = 0; i < 256; ++i) {
+            lut.at<unsigned char>(i) = cv::saturate_cast<unsigned char>(255.0 * std::pow(i / 255.0, g));
+        }
+        cv::LUT(grey, lut, out);
+    };
+    switch (t) {
+        case Transform::None:
+            break;
+        case Transform::Gain05:
+            grey.convertTo(out, -1, 0.5);
+            break;
+        case Transform::Gain2:
+            grey.convertTo(out, -1, 2.0);
+            break;
+        case Transform::Gamma07:
+            gamma(0.7);
+            break;
+        case Transform::Gamma14:
+            gamma(1.4);
+            break;
+        case Transform::Scale640:
+            cv::resize(grey, out, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
+            sx = 640.0 / grey.cols;
+            sy = 480.0 / grey.rows;
+            break;
+        case Transform::Mirror:
+            cv::flip(grey, out, 1);
+            mirrored = true;
+            break;
+    }
+    return out;
+}
+
 }  // namespace
+
+Q_DECLARE_METATYPE(Transform)
 
 class TestUltrasoundReal : public QObject {
     Q_OBJECT
@@ -100,11 +147,46 @@ class TestUltrasoundReal : public QObject {
     std::map<std::string, Traced> traced_;
     std::vector<Scored> scored_;
 
+    std::vector<Scored> score(Transform how) const {
+        std::vector<Scored> out;
+        const auto dir = dataDir();
+        BModeAnalyzer analyzer;
+        for (const auto& [id, t] : traced_) {
+            if (!t.valid) {
+                continue;  // the expert points were copied from another image
+            }
+            const cv::Mat original = cv::imread(dir + "/images/" + id + ".png", cv::IMREAD_GRAYSCALE);
+            if (original.empty()) {
+                continue;  // counted as missing by the callers' size checks
+            }
+            double sx = 1.0;
+            double sy = 1.0;
+            bool mirrored = false;
+            const cv::Mat grey = transform(original, how, sx, sy, mirrored);
+            const double spacing = t.spacing / sx;  // square pixels, scaled alike
+            analyzer.resetStream();
+            const auto& a = analyzer.analyze(grey, spacing);
+            Scored s{.group = t.group, .cca = a.ok && a.cca.cca};
+            std::vector<double> errors;
+            for (const auto& p : t.li) {
+                const double x = mirrored ? (original.cols - 1) - p.x : p.x * sx;
+                const auto y = rowAt(a.farWall.li, x);
+                errors.push_back(y ? std::abs(*y - p.y * sy) * spacing : 1e9);
+            }
+            s.liErrorMm = median(errors);
+            if (a.farWall.imtMm) {
+                s.imtErrorMm = std::abs(*a.farWall.imtMm - t.imtMm);
+            }
+            out.push_back(s);
+        }
+        return out;
+    }
+
     // Group-weighted fraction of frames for which `pass` holds, among those for which `counts` holds.
     template <typename Pass, typename Counts>
-    double rate(Pass pass, Counts counts) const {
+    static double rate(const std::vector<Scored>& scored, Pass pass, Counts counts) {
         std::map<std::string, std::pair<double, double>> groups;  // passes, counted
-        for (const auto& s : scored_) {
+        for (const auto& s : scored) {
             if (counts(s)) {
                 groups[s.group].first += pass(s) ? 1.0 : 0.0;
                 groups[s.group].second += 1.0;
@@ -123,40 +205,20 @@ private slots:
         traced_ = readAnnotations(dir + "/annotations.csv");
         QVERIFY2(traced_.size() >= 30, qPrintable(QString::fromStdString("no annotations in " + dir +
                                                                          " (set SONOPILOT_DATA_DIR)")));
-        BModeAnalyzer analyzer;
-        for (const auto& [id, t] : traced_) {
-            if (!t.valid) {
-                continue;  // the expert points were copied from another image
-            }
-            const cv::Mat grey = cv::imread(dir + "/images/" + id + ".png", cv::IMREAD_GRAYSCALE);
-            QVERIFY2(!grey.empty(), id.c_str());
-            analyzer.resetStream();
-            const auto& a = analyzer.analyze(grey, t.spacing);
-            QVERIFY2(a.ok, id.c_str());
-            Scored s{.group = t.group, .cca = a.cca.cca};
-            std::vector<double> errors;
-            for (const auto& p : t.li) {
-                const auto y = rowAt(a.farWall.li, p.x);
-                errors.push_back(y ? std::abs(*y - p.y) * t.spacing : 1e9);
-            }
-            s.liErrorMm = median(errors);
-            if (a.farWall.imtMm) {
-                s.imtErrorMm = std::abs(*a.farWall.imtMm - t.imtMm);
-            }
-            scored_.push_back(s);
-        }
+        scored_ = score(Transform::None);
         QVERIFY(scored_.size() >= 30);
     }
 
     void ccaDetectedInDistinctFrames() {
-        const double r = rate([](const Scored& s) { return s.cca; }, [](const Scored&) { return true; });
+        const double r = rate(
+            scored_, [](const Scored& s) { return s.cca; }, [](const Scored&) { return true; });
         qInfo("CCA detected in %.1f%% of distinct frames", 100.0 * r);
         QVERIFY2(r >= 0.95, qPrintable(QString::number(r)));
     }
 
     void farLiNearTheClinician() {
-        const double r =
-            rate([](const Scored& s) { return s.liErrorMm <= 0.3; }, [](const Scored&) { return true; });
+        const double r = rate(
+            scored_, [](const Scored& s) { return s.liErrorMm <= 0.3; }, [](const Scored&) { return true; });
         std::vector<double> e;
         for (const auto& s : scored_) {
             e.push_back(std::min(s.liErrorMm, 99.0) * 1000.0);
@@ -169,10 +231,12 @@ private slots:
     }
 
     void imtReportedAndAccurate() {
-        const double reported = rate([](const Scored& s) { return s.imtErrorMm.has_value(); },
-                                     [](const Scored&) { return true; });
-        const double accurate = rate([](const Scored& s) { return *s.imtErrorMm <= 0.15; },
-                                     [](const Scored& s) { return s.imtErrorMm.has_value(); });
+        const double reported = rate(
+            scored_, [](const Scored& s) { return s.imtErrorMm.has_value(); },
+            [](const Scored&) { return true; });
+        const double accurate = rate(
+            scored_, [](const Scored& s) { return *s.imtErrorMm <= 0.15; },
+            [](const Scored& s) { return s.imtErrorMm.has_value(); });
         std::vector<double> e;
         for (const auto& s : scored_) {
             if (s.imtErrorMm) {
@@ -186,6 +250,32 @@ private slots:
             100.0 * reported, 100.0 * accurate, median(e), quantile(e, 0.9));
         QVERIFY2(reported >= 0.80, qPrintable(QString::number(reported)));
         QVERIFY2(accurate >= 0.80, qPrintable(QString::number(accurate)));
+    }
+
+    // The same frames as other gains, display mappings and frame grabbers would give them. Not tuned on: the
+    // bounds are looser than above, and the test exists to catch a method that only works on this one
+    // scanner.
+    void robustToGainMappingAndSize_data() {
+        QTest::addColumn<Transform>("how");
+        QTest::newRow("gain 0.5x") << Transform::Gain05;
+        QTest::newRow("gain 2x") << Transform::Gain2;
+        QTest::newRow("gamma 0.7") << Transform::Gamma07;
+        QTest::newRow("gamma 1.4") << Transform::Gamma14;
+        QTest::newRow("640x480 capture") << Transform::Scale640;
+        QTest::newRow("mirrored") << Transform::Mirror;
+    }
+    void robustToGainMappingAndSize() {
+        QFETCH(Transform, how);
+        const auto scored = score(how);
+        QCOMPARE(scored.size(), scored_.size());
+        const auto all = [](const Scored&) { return true; };
+        const double detected = rate(
+            scored, [](const Scored& s) { return s.cca; }, all);
+        const double li = rate(
+            scored, [](const Scored& s) { return s.liErrorMm <= 0.3; }, all);
+        qInfo("detected %.1f%%, LI within 0.3 mm %.1f%%", 100.0 * detected, 100.0 * li);
+        QVERIFY2(detected >= 0.90, qPrintable(QString::number(detected)));
+        QVERIFY2(li >= 0.75, qPrintable(QString::number(li)));
     }
 };
 

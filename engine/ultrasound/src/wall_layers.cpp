@@ -142,7 +142,16 @@ void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorksp
         }
         // LI: the first significant edge met going outward from the lumen (clinicians trace the first bright
         // line).
-        const auto liThreshold = static_cast<int>(params.lumenSidePeakFraction * gmax);
+        // ...and above the lumen's own speckle: the gradient in the lumen-most strip of the window (over 1 mm
+        // from the contour on the lumen side, where no wall layer can be) sets a noise floor.
+        const int strip = std::max(2, g.px(params.lumenNoiseStripMm));
+        long noise = 0;
+        for (int k = 0; k < strip; ++k) {
+            noise += gr[farWall ? ya + k : yb - k];
+        }
+        const auto liThreshold =
+            static_cast<int>(std::max(params.lumenSidePeakFraction * gmax,
+                                      params.lumenNoiseFactor * static_cast<double>(noise) / strip));
         int p1 = -1;
         for (int k = 0; k <= yb - ya && p1 < 0; ++k) {
             const int r = farWall ? ya + k : yb - k;

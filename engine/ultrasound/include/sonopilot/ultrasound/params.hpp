@@ -54,7 +54,11 @@ struct AnalysisParams {
     /// The second interface is kept only where its gradient is at least this fraction of the first's.
     double secondPeakFraction = 0.18;
     /// On the lumen side the background is the flat, dark lumen, so a fainter intima edge is still real.
-    double lumenSidePeakFraction = 0.10;
+    double lumenSidePeakFraction = 0.07;
+    /// LI must also stand this many times above the mean gradient of the lumen-most strip of the window (the
+    /// lumen's speckle), so that a display mapping that lifts dark pixels does not put LI inside the lumen.
+    double lumenNoiseFactor = 5.0;
+    double lumenNoiseStripMm = 0.5;
 
     // --- skin contact (eq. 4) and partial contact
     // -------------------------------------------------------------
