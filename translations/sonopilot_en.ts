@@ -90,57 +90,57 @@
 <context>
     <name>DetectCommand</name>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="112"/>
+        <location filename="../app/cli/detect_command.cpp" line="114"/>
         <source>Analyse B-mode images: CCA section, LI/MA, intima score (one JSON line per image).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
         <source>images</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
         <source>Image files to analyse.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
         <source>IMAGE...</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="117"/>
+        <location filename="../app/cli/detect_command.cpp" line="119"/>
         <source>Image area: auto, or x,y,w,h (default: ultrasound.roi).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="117"/>
+        <location filename="../app/cli/detect_command.cpp" line="119"/>
         <source>area</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="118"/>
+        <location filename="../app/cli/detect_command.cpp" line="121"/>
         <source>Pixel spacing in mm (default: ultrasound.spacing_mm).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="118"/>
+        <location filename="../app/cli/detect_command.cpp" line="121"/>
         <source>mm</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="119"/>
+        <location filename="../app/cli/detect_command.cpp" line="122"/>
         <source>Write an overlay PNG per image into &lt;dir&gt;.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="119"/>
+        <location filename="../app/cli/detect_command.cpp" line="122"/>
         <source>dir</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="124"/>
+        <location filename="../app/cli/detect_command.cpp" line="127"/>
         <source>give at least one image</source>
         <translation type="unfinished"></translation>
     </message>
@@ -148,87 +148,87 @@
 <context>
     <name>Dispatcher</name>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="30"/>
+        <location filename="../app/cli/dispatcher.cpp" line="31"/>
         <source>unknown command &apos;%1&apos;</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="41"/>
+        <location filename="../app/cli/dispatcher.cpp" line="42"/>
         <source>command</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="41"/>
+        <location filename="../app/cli/dispatcher.cpp" line="42"/>
         <source>one of: %1</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="89"/>
+        <location filename="../app/cli/dispatcher.cpp" line="90"/>
         <source>Show help for sonopilot or for a command.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
         <source>Print the version and exit.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>Read configuration from &lt;file&gt;, over the user file.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>file</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="92"/>
+        <location filename="../app/cli/dispatcher.cpp" line="93"/>
         <source>Override one configuration key (repeatable).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="92"/>
+        <location filename="../app/cli/dispatcher.cpp" line="93"/>
         <source>key=value</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="97"/>
+        <location filename="../app/cli/dispatcher.cpp" line="98"/>
         <source>Usage: sonopilot %1 [options]</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="100"/>
+        <location filename="../app/cli/dispatcher.cpp" line="101"/>
         <source>Sonopilot: robot-assisted carotid ultrasound console.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="101"/>
+        <location filename="../app/cli/dispatcher.cpp" line="102"/>
         <source>Usage: sonopilot [options] &lt;command&gt; [command options]</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="102"/>
+        <location filename="../app/cli/dispatcher.cpp" line="103"/>
         <source>Commands:</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="106"/>
+        <location filename="../app/cli/dispatcher.cpp" line="107"/>
         <source>Run &apos;sonopilot &lt;command&gt; --help&apos; for a command&apos;s options.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="115"/>
+        <location filename="../app/cli/dispatcher.cpp" line="116"/>
         <source>Try &apos;sonopilot --help&apos;.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="150"/>
+        <location filename="../app/cli/dispatcher.cpp" line="151"/>
         <source>Try &apos;sonopilot %1 --help&apos;.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="153"/>
+        <location filename="../app/cli/dispatcher.cpp" line="154"/>
         <source>error: %1</source>
         <translation type="unfinished"></translation>
     </message>
@@ -263,6 +263,79 @@
     <message>
         <location filename="../app/cli/selfcheck_command.cpp" line="60"/>
         <source>selfcheck: a selected device backend is not ready</source>
+        <translation type="unfinished"></translation>
+    </message>
+</context>
+<context>
+    <name>SimulateCommand</name>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="18"/>
+        <source>Virtual patients: write a cohort of subjects.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="21"/>
+        <source>what</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="21"/>
+        <source>cohort: draw subjects from the physiological ranges.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="22"/>
+        <source>cohort</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="23"/>
+        <source>Number of subjects (1-100000).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="23"/>
+        <source>N</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="24"/>
+        <source>Random seed (non-negative integer).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="24"/>
+        <source>S</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="25"/>
+        <source>Cohort file to write.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="25"/>
+        <source>file</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="26"/>
+        <source>Draw from the tails and add confounders and motion events.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="31"/>
+        <source>say what to simulate: cohort</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="43"/>
+        <source>--out FILE is required</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="55"/>
+        <source>wrote %1 subjects to %2</source>
         <translation type="unfinished"></translation>
     </message>
 </context>

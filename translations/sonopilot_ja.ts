@@ -90,57 +90,57 @@
 <context>
     <name>DetectCommand</name>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="112"/>
+        <location filename="../app/cli/detect_command.cpp" line="114"/>
         <source>Analyse B-mode images: CCA section, LI/MA, intima score (one JSON line per image).</source>
         <translation>B モード画像を解析します: 総頸動脈断面、LI/MA、内膜スコア（画像ごとに JSON 1 行）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
         <source>images</source>
         <translation>画像</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
         <source>Image files to analyse.</source>
         <translation>解析する画像ファイル。</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="116"/>
+        <location filename="../app/cli/detect_command.cpp" line="118"/>
         <source>IMAGE...</source>
         <translation>画像...</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="117"/>
+        <location filename="../app/cli/detect_command.cpp" line="119"/>
         <source>Image area: auto, or x,y,w,h (default: ultrasound.roi).</source>
         <translation>画像領域: auto、または x,y,w,h（既定値: ultrasound.roi）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="117"/>
+        <location filename="../app/cli/detect_command.cpp" line="119"/>
         <source>area</source>
         <translation>領域</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="118"/>
+        <location filename="../app/cli/detect_command.cpp" line="121"/>
         <source>Pixel spacing in mm (default: ultrasound.spacing_mm).</source>
         <translation>画素間隔 (mm)（既定値: ultrasound.spacing_mm）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="118"/>
+        <location filename="../app/cli/detect_command.cpp" line="121"/>
         <source>mm</source>
         <translation>mm</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="119"/>
+        <location filename="../app/cli/detect_command.cpp" line="122"/>
         <source>Write an overlay PNG per image into &lt;dir&gt;.</source>
         <translation>画像ごとのオーバーレイ PNG を &lt;dir&gt; に書き出します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="119"/>
+        <location filename="../app/cli/detect_command.cpp" line="122"/>
         <source>dir</source>
         <translation>ディレクトリ</translation>
     </message>
     <message>
-        <location filename="../app/cli/detect_command.cpp" line="124"/>
+        <location filename="../app/cli/detect_command.cpp" line="127"/>
         <source>give at least one image</source>
         <translation>画像を 1 つ以上指定してください</translation>
     </message>
@@ -148,87 +148,87 @@
 <context>
     <name>Dispatcher</name>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="30"/>
+        <location filename="../app/cli/dispatcher.cpp" line="31"/>
         <source>unknown command &apos;%1&apos;</source>
         <translation>不明なコマンド &apos;%1&apos;</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="41"/>
+        <location filename="../app/cli/dispatcher.cpp" line="42"/>
         <source>command</source>
         <translation>コマンド</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="41"/>
+        <location filename="../app/cli/dispatcher.cpp" line="42"/>
         <source>one of: %1</source>
         <translation>次のいずれか: %1</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="89"/>
+        <location filename="../app/cli/dispatcher.cpp" line="90"/>
         <source>Show help for sonopilot or for a command.</source>
         <translation>sonopilot またはコマンドのヘルプを表示します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
         <source>Print the version and exit.</source>
         <translation>バージョンを表示して終了します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>Read configuration from &lt;file&gt;, over the user file.</source>
         <translation>&lt;file&gt; から設定を読み込みます（ユーザーファイルより優先）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>file</source>
         <translation>ファイル</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="92"/>
+        <location filename="../app/cli/dispatcher.cpp" line="93"/>
         <source>Override one configuration key (repeatable).</source>
         <translation>設定キーを 1 つ上書きします（複数指定可）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="92"/>
+        <location filename="../app/cli/dispatcher.cpp" line="93"/>
         <source>key=value</source>
         <translation>キー=値</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="97"/>
+        <location filename="../app/cli/dispatcher.cpp" line="98"/>
         <source>Usage: sonopilot %1 [options]</source>
         <translation>使い方: sonopilot %1 [オプション]</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="100"/>
+        <location filename="../app/cli/dispatcher.cpp" line="101"/>
         <source>Sonopilot: robot-assisted carotid ultrasound console.</source>
         <translation>Sonopilot: ロボット支援頸動脈超音波コンソール。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="101"/>
+        <location filename="../app/cli/dispatcher.cpp" line="102"/>
         <source>Usage: sonopilot [options] &lt;command&gt; [command options]</source>
         <translation>使い方: sonopilot [オプション] &lt;コマンド&gt; [コマンドのオプション]</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="102"/>
+        <location filename="../app/cli/dispatcher.cpp" line="103"/>
         <source>Commands:</source>
         <translation>コマンド:</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="106"/>
+        <location filename="../app/cli/dispatcher.cpp" line="107"/>
         <source>Run &apos;sonopilot &lt;command&gt; --help&apos; for a command&apos;s options.</source>
         <translation>コマンドのオプションは &apos;sonopilot &lt;コマンド&gt; --help&apos; で確認できます。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="115"/>
+        <location filename="../app/cli/dispatcher.cpp" line="116"/>
         <source>Try &apos;sonopilot --help&apos;.</source>
         <translation>&apos;sonopilot --help&apos; を参照してください。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="150"/>
+        <location filename="../app/cli/dispatcher.cpp" line="151"/>
         <source>Try &apos;sonopilot %1 --help&apos;.</source>
         <translation>&apos;sonopilot %1 --help&apos; を参照してください。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="153"/>
+        <location filename="../app/cli/dispatcher.cpp" line="154"/>
         <source>error: %1</source>
         <translation>エラー: %1</translation>
     </message>
@@ -264,6 +264,79 @@
         <location filename="../app/cli/selfcheck_command.cpp" line="60"/>
         <source>selfcheck: a selected device backend is not ready</source>
         <translation>selfcheck: 選択されたデバイスバックエンドが準備完了ではありません</translation>
+    </message>
+</context>
+<context>
+    <name>SimulateCommand</name>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="18"/>
+        <source>Virtual patients: write a cohort of subjects.</source>
+        <translation>仮想患者: 被験者のコホートを書き出します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="21"/>
+        <source>what</source>
+        <translation>対象</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="21"/>
+        <source>cohort: draw subjects from the physiological ranges.</source>
+        <translation>cohort: 生理学的範囲から被験者を生成します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="22"/>
+        <source>cohort</source>
+        <translation>cohort</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="23"/>
+        <source>Number of subjects (1-100000).</source>
+        <translation>被験者数（1〜100000）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="23"/>
+        <source>N</source>
+        <translation>N</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="24"/>
+        <source>Random seed (non-negative integer).</source>
+        <translation>乱数シード（0 以上の整数）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="24"/>
+        <source>S</source>
+        <translation>S</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="25"/>
+        <source>Cohort file to write.</source>
+        <translation>書き出すコホートファイル。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="25"/>
+        <source>file</source>
+        <translation>ファイル</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="26"/>
+        <source>Draw from the tails and add confounders and motion events.</source>
+        <translation>分布の裾から生成し、紛らわしい構造と動きのイベントを加えます。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="31"/>
+        <source>say what to simulate: cohort</source>
+        <translation>シミュレーション対象を指定してください: cohort</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="43"/>
+        <source>--out FILE is required</source>
+        <translation>--out FILE が必要です</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="55"/>
+        <source>wrote %1 subjects to %2</source>
+        <translation>%1 人の被験者を %2 に書き出しました</translation>
     </message>
 </context>
 </TS>

@@ -19,6 +19,7 @@ public:
         commands_.push_back(makeBenchCommand());
         commands_.push_back(makeSelfCheckCommand());
         commands_.push_back(makeDetectCommand());
+        commands_.push_back(makeSimulateCommand());
     }
 
     int run(const QStringList& arguments) {

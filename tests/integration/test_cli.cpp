@@ -120,6 +120,19 @@ private slots:
         QTest::newRow("detect bad roi in config")
             << QStringList{"detect", "--set", "ultrasound.roi=left", "x.png"} << 2 << ""
             << "ultrasound.roi";
+        QTest::newRow("simulate without target") << QStringList{"simulate"} << 2 << ""
+                                                 << "cohort";
+        QTest::newRow("simulate cohort without out") << QStringList{"simulate", "cohort"} << 2 << ""
+                                                     << "--out";
+        QTest::newRow("simulate bad count")
+            << QStringList{"simulate", "cohort", "--count", "0", "--out", "x"} << 2 << ""
+            << "--count";
+        QTest::newRow("simulate bad seed")
+            << QStringList{"simulate", "cohort", "--seed", "-3", "--out", "x"} << 2 << ""
+            << "--seed";
+        QTest::newRow("simulate unwritable")
+            << QStringList{"simulate", "cohort", "--out", "/nonexistent/dir/c.json"} << 1 << ""
+            << "cannot write";
         QTest::newRow("selfcheck required but not ready")
             << QStringList{"selfcheck", "--require-ready"} << 1 << "unavailable"
             << "not ready";
@@ -158,7 +171,7 @@ private slots:
 
     void helpListsEveryCommand() {
         const auto r = run({"--help"});
-        for (const auto& c : {"config", "bench", "selfcheck", "detect"}) {
+        for (const auto& c : {"config", "bench", "selfcheck", "detect", "simulate"}) {
             QVERIFY2(r.out.contains(QString("  ") + c), c);
         }
     }
@@ -293,6 +306,22 @@ private slots:
             QVERIFY(j["error"].is_string());
         }
         QVERIFY(nlohmann::json::parse(lines[2].toStdString())["ok"].get<bool>());
+    }
+
+    void simulateCohortWritesALoadableCohort() {
+        const QString out = home_.path() + "/cohort.json";
+        const auto r = run({"simulate", "cohort", "--count", "12", "--seed", "3", "--hard", "--out", out});
+        QVERIFY2(r.code == 0, qPrintable(r.err));
+        QFile f(out);
+        QVERIFY(f.open(QIODevice::ReadOnly));
+        const auto j = nlohmann::json::parse(f.readAll().toStdString());
+        QCOMPARE(j["subjects"].size(), 12U);
+        QCOMPARE(j["subjects"][0]["id"].get<std::string>(), std::string("hard0001"));
+        const auto again =
+            run({"simulate", "cohort", "--count", "12", "--seed", "3", "--hard", "--out", out + "2"});
+        QFile f2(out + "2");
+        QVERIFY(f2.open(QIODevice::ReadOnly));
+        QCOMPARE(nlohmann::json::parse(f2.readAll().toStdString()), j);  // deterministic for a seed
     }
 
     void japaneseTranslationIsUsed() {

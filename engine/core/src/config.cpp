@@ -252,8 +252,7 @@ nlohmann::json parseJson(std::string_view text, const std::string& origin) {
     }
 }
 
-namespace {
-nlohmann::json readFile(const std::filesystem::path& path, const std::string& key) {
+nlohmann::json readJsonFile(const std::filesystem::path& path, const std::string& key) {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         throw ConfigError(key, path.string(), "cannot open the file for reading", "command line");
@@ -262,17 +261,16 @@ nlohmann::json readFile(const std::filesystem::path& path, const std::string& ke
     text << in.rdbuf();
     return parseJson(text.str(), path.string());
 }
-}  // namespace
 
 Config::Config(const Schema& schema) : schema_(&schema), effective_(schema.defaults()) {}
 
 Config Config::load(const Sources& sources, const Schema& schema) {
     Config config(schema);
     if (sources.userFile && std::filesystem::exists(*sources.userFile)) {
-        config.merge(readFile(*sources.userFile, "user config"), sources.userFile->string());
+        config.merge(readJsonFile(*sources.userFile, "user config"), sources.userFile->string());
     }
     if (sources.configFile) {
-        config.merge(readFile(*sources.configFile, "--config"), sources.configFile->string());
+        config.merge(readJsonFile(*sources.configFile, "--config"), sources.configFile->string());
     }
     for (const auto& assignment : sources.sets) {
         config.set(assignment);

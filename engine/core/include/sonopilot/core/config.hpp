@@ -68,6 +68,10 @@ struct Sources {
 /// Parses JSON text; throws ConfigParseError with 1-based line and column on malformed input.
 [[nodiscard]] nlohmann::json parseJson(std::string_view text, const std::string& origin);
 
+/// Reads and parses a JSON file. An unreadable file throws ConfigError with `key` (the option that named it);
+/// malformed JSON throws ConfigParseError naming the file.
+[[nodiscard]] nlohmann::json readJsonFile(const std::filesystem::path& path, const std::string& key);
+
 class Config {
 public:
     /// Defaults only.
