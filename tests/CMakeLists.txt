@@ -41,3 +41,5 @@ sonopilot_test(test_ultrasound_real SOURCES unit/test_ultrasound_real.cpp
 sonopilot_test(test_ultrasound_alloc SOURCES unit/test_ultrasound_alloc.cpp
   LIBS Sonopilot::Ultrasound sonopilot_test_support LABELS unit engine)
 sonopilot_test(test_sim_subject SOURCES unit/test_sim_subject.cpp LIBS Sonopilot::Sim LABELS unit engine)
+sonopilot_test(test_sim_bmode SOURCES unit/test_sim_bmode.cpp
+  LIBS Sonopilot::Sim Sonopilot::Ultrasound opencv_imgcodecs LABELS unit engine)

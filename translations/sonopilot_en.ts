@@ -269,72 +269,108 @@
 <context>
     <name>SimulateCommand</name>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="18"/>
-        <source>Virtual patients: write a cohort of subjects.</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="21"/>
+        <location filename="../app/cli/simulate_command.cpp" line="31"/>
         <source>what</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="21"/>
-        <source>cohort: draw subjects from the physiological ranges.</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="22"/>
-        <source>cohort</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="23"/>
-        <source>Number of subjects (1-100000).</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="23"/>
-        <source>N</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="24"/>
-        <source>Random seed (non-negative integer).</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="24"/>
-        <source>S</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="25"/>
-        <source>Cohort file to write.</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="25"/>
-        <source>file</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
         <location filename="../app/cli/simulate_command.cpp" line="26"/>
-        <source>Draw from the tails and add confounders and motion events.</source>
+        <source>Virtual patients: write a cohort of subjects, or render a B-mode frame.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
         <location filename="../app/cli/simulate_command.cpp" line="31"/>
-        <source>say what to simulate: cohort</source>
+        <source>cohort: draw subjects from the physiological ranges; frame: render one B-mode frame.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="43"/>
+        <location filename="../app/cli/simulate_command.cpp" line="32"/>
+        <source>cohort|frame</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="33"/>
+        <source>Number of subjects (1-100000).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="33"/>
+        <source>N</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="34"/>
+        <source>Random seed (non-negative integer).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="34"/>
+        <source>S</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="35"/>
+        <source>Cohort file to write.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="35"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <source>file</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="36"/>
+        <source>Draw from the tails and add confounders and motion events.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <source>Subject or cohort file (frame: its first subject).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <source>Probe pose x,y,z,rx,ry,rz in mm and degrees, patient frame (default: over the CCA, normal to the skin, just touching).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <source>pose</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
+        <source>Time in seconds (pulsation, breathing, motion events).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
+        <source>s</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
+        <source>say what to simulate: cohort or frame</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="83"/>
+        <source>frame needs --subject FILE and --out PNG</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="110"/>
+        <source>rendered %1: contact %2%, indentation %3 mm, plane %4 mm from the CCA axis</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="63"/>
         <source>--out FILE is required</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="55"/>
+        <location filename="../app/cli/simulate_command.cpp" line="75"/>
         <source>wrote %1 subjects to %2</source>
         <translation type="unfinished"></translation>
     </message>

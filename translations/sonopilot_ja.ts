@@ -269,72 +269,108 @@
 <context>
     <name>SimulateCommand</name>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="18"/>
-        <source>Virtual patients: write a cohort of subjects.</source>
-        <translation>仮想患者: 被験者のコホートを書き出します。</translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="21"/>
+        <location filename="../app/cli/simulate_command.cpp" line="31"/>
         <source>what</source>
         <translation>対象</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="21"/>
-        <source>cohort: draw subjects from the physiological ranges.</source>
-        <translation>cohort: 生理学的範囲から被験者を生成します。</translation>
+        <location filename="../app/cli/simulate_command.cpp" line="26"/>
+        <source>Virtual patients: write a cohort of subjects, or render a B-mode frame.</source>
+        <translation>仮想患者: 被験者のコホートを書き出すか、B モード画像を 1 枚描画します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="22"/>
-        <source>cohort</source>
-        <translation>cohort</translation>
+        <location filename="../app/cli/simulate_command.cpp" line="31"/>
+        <source>cohort: draw subjects from the physiological ranges; frame: render one B-mode frame.</source>
+        <translation>cohort: 生理学的範囲から被験者を生成します。frame: B モード画像を 1 枚描画します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="23"/>
+        <location filename="../app/cli/simulate_command.cpp" line="32"/>
+        <source>cohort|frame</source>
+        <translation>cohort|frame</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="33"/>
         <source>Number of subjects (1-100000).</source>
         <translation>被験者数（1〜100000）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="23"/>
+        <location filename="../app/cli/simulate_command.cpp" line="33"/>
         <source>N</source>
         <translation>N</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="24"/>
+        <location filename="../app/cli/simulate_command.cpp" line="34"/>
         <source>Random seed (non-negative integer).</source>
         <translation>乱数シード（0 以上の整数）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="24"/>
+        <location filename="../app/cli/simulate_command.cpp" line="34"/>
         <source>S</source>
         <translation>S</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="25"/>
+        <location filename="../app/cli/simulate_command.cpp" line="35"/>
         <source>Cohort file to write.</source>
         <translation>書き出すコホートファイル。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="25"/>
+        <location filename="../app/cli/simulate_command.cpp" line="35"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
         <source>file</source>
         <translation>ファイル</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="26"/>
+        <location filename="../app/cli/simulate_command.cpp" line="36"/>
         <source>Draw from the tails and add confounders and motion events.</source>
         <translation>分布の裾から生成し、紛らわしい構造と動きのイベントを加えます。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="31"/>
-        <source>say what to simulate: cohort</source>
-        <translation>シミュレーション対象を指定してください: cohort</translation>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <source>Subject or cohort file (frame: its first subject).</source>
+        <translation>被験者またはコホートのファイル（frame: 最初の被験者）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="43"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <source>Probe pose x,y,z,rx,ry,rz in mm and degrees, patient frame (default: over the CCA, normal to the skin, just touching).</source>
+        <translation>プローブ姿勢 x,y,z,rx,ry,rz（mm と度、患者座標系。既定値: 総頸動脈の上で皮膚に垂直、接触した状態）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <source>pose</source>
+        <translation>姿勢</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
+        <source>Time in seconds (pulsation, breathing, motion events).</source>
+        <translation>時刻（秒。拍動、呼吸、動きのイベント）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
+        <source>s</source>
+        <translation>秒</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
+        <source>say what to simulate: cohort or frame</source>
+        <translation>シミュレーション対象を指定してください: cohort または frame</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="83"/>
+        <source>frame needs --subject FILE and --out PNG</source>
+        <translation>frame には --subject FILE と --out PNG が必要です</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="110"/>
+        <source>rendered %1: contact %2%, indentation %3 mm, plane %4 mm from the CCA axis</source>
+        <translation>%1 を描画しました: 接触 %2%、押し込み %3 mm、断面は総頸動脈の軸から %4 mm</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="63"/>
         <source>--out FILE is required</source>
         <translation>--out FILE が必要です</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="55"/>
+        <location filename="../app/cli/simulate_command.cpp" line="75"/>
         <source>wrote %1 subjects to %2</source>
         <translation>%1 人の被験者を %2 に書き出しました</translation>
     </message>

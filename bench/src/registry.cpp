@@ -7,9 +7,10 @@ namespace sonopilot::bench {
 // Each benchmark lives in its own bench_*.cpp and is listed here, explicitly, so the order is fixed.
 Benchmark logBenchmark();
 Benchmark ultrasoundBenchmark();
+Benchmark simBenchmark();
 
 const std::vector<Benchmark>& all() {
-    static const std::vector<Benchmark> benchmarks{logBenchmark(), ultrasoundBenchmark()};
+    static const std::vector<Benchmark> benchmarks{logBenchmark(), ultrasoundBenchmark(), simBenchmark()};
     return benchmarks;
 }
 

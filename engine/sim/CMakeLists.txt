@@ -1,3 +1,5 @@
 sonopilot_engine_library(sim Sim
-  SOURCES src/subject.cpp src/cohort.cpp
-  PUBLIC_DEPS Sonopilot::Core nlohmann_json::nlohmann_json)
+  SOURCES src/subject.cpp src/cohort.cpp src/probe.cpp src/anatomy.cpp src/bmode.cpp
+  PUBLIC_DEPS Sonopilot::Core nlohmann_json::nlohmann_json Eigen3::Eigen opencv_core
+  PRIVATE_DEPS opencv_imgproc)
+target_include_directories(sonopilot_sim PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -324,6 +324,24 @@ private slots:
         QCOMPARE(nlohmann::json::parse(f2.readAll().toStdString()), j);  // deterministic for a seed
     }
 
+    void simulateFrameRendersWhatTheDetectorReads() {
+        const auto subject = writeFile("subject.json", R"({"id": "cli", "seed": 9})");
+        const QString png = home_.path() + "/frame.png";
+        const auto r = run({"simulate", "frame", "--subject", subject, "--out", png});
+        QVERIFY2(r.code == 0, qPrintable(r.err));
+        QVERIFY(r.out.contains("plane 0.00 mm"));
+        const auto d = run({"detect", "--spacing-mm", "0.0833", png});
+        QCOMPARE(d.code, 0);
+        const auto j = nlohmann::json::parse(d.out.toStdString());
+        QVERIFY(j["cca"].get<bool>());
+        QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--probe", "1,2,3"}).code, 2);
+        QCOMPARE(run({"simulate", "frame", "--out", png}).code, 2);
+        const auto bad = writeFile("bad-subject.json", R"({"id": "x", "cca_depth": 3})");
+        const auto e = run({"simulate", "frame", "--subject", bad, "--out", png});
+        QCOMPARE(e.code, 2);
+        QVERIFY2(e.err.contains("cca_depth"), qPrintable(e.err));
+    }
+
     void japaneseTranslationIsUsed() {
         QProcessEnvironment ja;
         ja.insert("LANGUAGE", "ja");

@@ -1,0 +1,48 @@
+#pragma once
+// B-mode image formation for the virtual patient: a convolution model (docs/virtual-patient.md).
+//
+// For every pixel of the image plane: the tissue there (in the undeformed neck, so speckle moves with the
+// tissue), a complex scatterer drawn from a hash of its position with the tissue's echogenicity, plus
+// specular echoes of the CCA's interfaces weighted by the angle between beam and interface normal; shadowing
+// behind air and bone; then a complex Gaussian point-spread function (axial pulse, lateral beam), the
+// envelope, round-trip attenuation less time-gain compensation, gain, electronic noise and log compression to
+// 8 bits.
+
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "sonopilot/sim/anatomy.hpp"
+#include "sonopilot/sim/probe.hpp"
+
+namespace sonopilot::sim {
+
+struct RenderedFrame {
+    cv::Mat grey;        ///< CV_8UC1, probe.width x probe.height: what the scanner displays
+    cv::Mat envelope;    ///< CV_32FC1: the linear envelope before log compression (for speckle statistics)
+    cv::Rect imageArea;  ///< where the B-mode image lies in the frame (square pixels of ProbeSpec::pixelMm)
+    double contactFraction = 0.0;  ///< of the array in contact with the skin (through the gel)
+    double indentationMm = 0.0;    ///< of the face centre below the undeformed skin
+    double planeOffsetMm = 0.0;    ///< distance of the image plane from the CCA's axis, at the image centre
+};
+
+class BModeRenderer {
+public:
+    explicit BModeRenderer(ProbeSpec spec = {});
+    [[nodiscard]] const ProbeSpec& spec() const noexcept { return spec_; }
+
+    /// Renders the frame the probe at `pose` sees of `subject` at time `tS`. The result stays valid until the
+    /// next call. Deterministic: the same subject, pose and time give the same pixels.
+    const RenderedFrame& render(const Subject& subject, const ProbePose& pose, double tS);
+
+private:
+    ProbeSpec spec_;
+    RenderedFrame frame_;
+    cv::Mat field_;       // CV_32FC2 complex scatterer field, transposed (a row per beam line)
+    cv::Mat transposed_;  // after the point-spread function, still transposed
+    cv::Mat blurred_;     // after the point-spread function
+    std::vector<float> rowGain_;
+    std::vector<unsigned char> logLut_;
+};
+
+}  // namespace sonopilot::sim

@@ -1,0 +1,46 @@
+#pragma once
+// The simulated linear-array probe and its pose in the patient frame.
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Geometry>
+#include <opencv2/core/types.hpp>
+
+namespace sonopilot::sim {
+
+struct ProbeSpec {
+    double frequencyMhz = 13.0;  ///< the seed paper's probe
+    double apertureMm = 38.0;    ///< array length: the image's width
+    double depthMm = 40.0;       ///< imaging depth: the image's height
+    int width =
+        640;  ///< the captured frame; the image area inside it keeps square pixels, as a scanner shows it
+    int height = 480;
+    double axialResolutionMm = 0.25;  ///< a 2-cycle pulse at 13 MHz (wavelength 1540 m/s / 13 MHz = 0.118 mm)
+    double lateralResolutionMm = 0.45;  ///< beam width at focus for a 38 mm, 13 MHz array
+    double dynamicRangeDb = 60.0;
+    double gelMm = 0.3;  ///< coupling gel: the face still images through a gap up to this wide
+    /// Square pixels: the depth fills the frame's height, and the aperture takes the width that follows.
+    [[nodiscard]] double pixelMm() const { return depthMm / height; }
+    [[nodiscard]] int imageColumns() const {
+        return std::min(width, static_cast<int>(std::lround(apertureMm / pixelMm())));
+    }
+    /// Where the image lies in the frame: centred, black on either side.
+    [[nodiscard]] cv::Rect imageArea() const {
+        return {(width - imageColumns()) / 2, 0, imageColumns(), height};
+    }
+};
+
+/// Probe pose in the patient frame: origin at the centre of the array face; x along the array (image x), z
+/// along the beam into tissue (image y), y = z × x (the elevation, the slice's normal).
+struct ProbePose {
+    Eigen::Isometry3d patientFromProbe = Eigen::Isometry3d::Identity();
+
+    /// From mm and degrees: position of the face centre, then rotations rx, ry, rz (applied z, then y, then
+    /// x, about the patient axes), starting from the reference orientation: array along the neck (+y), beam
+    /// posterior (-z), so that a longitudinal section of a vessel along the neck is the default view.
+    [[nodiscard]] static ProbePose fromMmDeg(double x, double y, double z, double rxDeg, double ryDeg,
+                                             double rzDeg);
+};
+
+}  // namespace sonopilot::sim

@@ -1,0 +1,313 @@
+#include "sonopilot/sim/bmode.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+
+#include <opencv2/imgproc.hpp>
+
+namespace sonopilot::sim {
+namespace {
+
+// Echogenicity: relative scattering amplitude of each tissue (blood is nearly anechoic at 13 MHz, the
+// adventitia the brightest soft tissue). Calibrated so the lumen-to-wall contrast falls in the range measured
+// on the real images (tests/unit/test_sim_bmode.cpp measures both).
+constexpr float kSkin = 0.8F;
+constexpr float kFat = 0.12F;
+constexpr float kMuscle = 0.22F;
+constexpr float kDeep = 0.20F;
+constexpr float kBlood = 0.016F;
+constexpr float kIntima = 0.35F;
+constexpr float kMedia = 0.08F;
+constexpr float kAdventitia = 1.0F;
+constexpr float kVeinWall = 0.40F;
+constexpr float kThyroid = 0.45F;
+constexpr float kGap = 0.02F;
+constexpr float kCartilage = 0.6F;
+// Specular echoes (coherent, no speckle): the CCA's lumen-intima and media-adventitia interfaces, air and
+// bone.
+constexpr float kSpecularLi = 1.5F;
+constexpr float kSpecularMa = 2.0F;
+constexpr float kAirInterface = 4.0F;
+constexpr float kBoneSurface = 4.0F;
+constexpr float kShadow = 0.03F;  // what is left behind air or bone (reverberation)
+constexpr double kSpecularWidthRad =
+    0.105;  // 6 degrees: the interface must face the beam within a few degrees
+constexpr double kDeformationDepthMm = 12.0;  // the probe's indentation decays with this depth into tissue
+constexpr double kTgcDbCmMhz = 0.5;           // time-gain compensation assumes this attenuation
+constexpr double kWhiteAmplitude = 3.0;       // envelope shown as white
+constexpr double kDisplayGamma = 1.8;         // the scanner's grey map over the log-compressed range
+constexpr double kScattererCellMm = 0.07;
+
+inline std::uint64_t mix(std::uint64_t x) {
+    x ^= x >> 33U;
+    x *= 0xFF51AFD7ED558CCDULL;
+    x ^= x >> 33U;
+    x *= 0xC4CEB9FE1A85EC53ULL;
+    x ^= x >> 33U;
+    return x;
+}
+
+// A complex scatterer from a hash: real and imaginary parts uniform with unit variance. The point-spread
+// function sums many of them, so the field it gives is complex Gaussian (and its envelope Rayleigh) all the
+// same.
+inline void scatterer(std::uint64_t h, float& re, float& im) {
+    constexpr float kScale = 1.7320508F / 32768.0F;  // sqrt(3) / 2^15: uniform in [-sqrt 3, sqrt 3)
+    re = static_cast<float>(static_cast<std::int32_t>(h & 0xFFFFU) - 32768) * kScale;
+    im = static_cast<float>(static_cast<std::int32_t>((h >> 16U) & 0xFFFFU) - 32768) * kScale;
+}
+
+// floor() for coordinates within +-1e6 cells, by truncation after an offset.
+inline std::int64_t cell(double x) {
+    return static_cast<std::int64_t>(x + 1048576.0) - 1048576;
+}
+
+// A smooth periodic profile in [0, 1] (a cheap stand-in for a cosine): the muscle's striations.
+inline float striation(double x) {
+    const double f = x - std::floor(x);
+    const double tri = 2.0 * std::abs(f - 0.5);
+    return static_cast<float>(tri * tri * (3.0 - 2.0 * tri));
+}
+
+inline double eval(const Quadric::Line& l, double t) {
+    return (l.a * t + l.b) * t + l.c;
+}
+
+}  // namespace
+
+BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec) {
+    // Log compression and grey map in one table indexed by a float's top 17 bits (exponent and 8 mantissa
+    // bits): monotonic for positive floats, about 0.03 dB a step.
+    logLut_.resize(1U << 17U);
+    for (std::uint32_t i = 0; i < logLut_.size(); ++i) {
+        const std::uint32_t bits = i << 15U;
+        float value = 0.0F;
+        std::memcpy(&value, &bits, sizeof(value));
+        const double db = value > 0.0F ? 20.0 * std::log10(value / kWhiteAmplitude) : -1e9;
+        const double n = std::clamp((db + spec_.dynamicRangeDb) / spec_.dynamicRangeDb, 0.0, 1.0);
+        logLut_[i] = static_cast<unsigned char>(std::lround(255.0 * std::pow(n, kDisplayGamma)));
+    }
+}
+
+const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& pose, double tS) {
+    const cv::Rect area = spec_.imageArea();
+    const int w = area.width;
+    const int h = spec_.height;
+    const double dx = spec_.pixelMm();
+    const double dz = spec_.pixelMm();
+    field_.create(w, h, CV_32FC2);  // transposed: one row per beam line, so each beam is written contiguously
+    frame_.grey.create(h, spec_.width, CV_8UC1);
+    frame_.envelope.create(h, spec_.width, CV_32FC1);
+    frame_.grey.setTo(0);  // the frame outside the image area is the scanner's black
+    frame_.envelope.setTo(0);
+    frame_.imageArea = area;
+
+    const Eigen::Isometry3d& t = pose.patientFromProbe;
+    const Eigen::Vector3d xAxis = t.linear().col(0);
+    const Eigen::Vector3d yAxis = t.linear().col(1);
+    const Eigen::Vector3d zAxis = t.linear().col(2);
+    const Eigen::Vector3d faceCentre = t.translation();
+
+    // The skin does not depend on indentation; the vessels under the face do.
+    const Anatomy skin = anatomyAt(s, tS, 0.0);
+    frame_.indentationMm = std::max(0.0, skinDepthMm(skin, faceCentre));
+    const Anatomy a = anatomyAt(s, tS, frame_.indentationMm);
+    {
+        const Eigen::Vector3d u = a.ccaAxis.normalized();
+        const Eigen::Vector3d onBeam = faceCentre + zAxis * (a.ccaCentre - faceCentre).dot(zAxis);
+        const Eigen::Vector3d nearest = a.ccaCentre + u * (onBeam - a.ccaCentre).dot(u);
+        frame_.planeOffsetMm = std::abs(yAxis.dot(nearest - faceCentre));
+    }
+
+    // Per row: depth, round-trip attenuation less TGC, gain, and the indentation's decay.
+    rowGain_.resize(static_cast<std::size_t>(h) * 2U);
+    const double alphaNp = (s.attenuationDbCmMhz - kTgcDbCmMhz) * std::log(10.0) / 20.0;
+    const double gain = std::pow(10.0, s.gainDb / 20.0);
+    for (int v = 0; v < h; ++v) {
+        const double d = (v + 0.5) * dz;
+        rowGain_[static_cast<std::size_t>(v)] =
+            static_cast<float>(gain * std::exp(-alphaNp * 2.0 * (d / 10.0) * spec_.frequencyMhz));
+        rowGain_[static_cast<std::size_t>(h + v)] = static_cast<float>(std::exp(-d / kDeformationDepthMm));
+    }
+
+    const double r = a.neckRadiusMm;
+    const double rSkin2 = std::pow(r - a.skinMm, 2);
+    const double rFat2 = std::pow(r - a.skinMm - a.fatMm, 2);
+    const double rMuscle2 = std::pow(r - a.skinMm - a.fatMm - a.muscleMm, 2);
+    const double rBone2 = std::pow(std::max(1.0, r - a.boneDepthMm), 2);
+    const double rL = a.ccaLumenRadiusMm;
+    const double rI = rL + 0.1;
+    const double rMa = rL + a.imtMm;
+    const double rOut = rMa + a.adventitiaMm;
+    const double specularWidth = 0.6 * dz;
+    const Quadric neck = tube(a.neckAxisPoint, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), 1.0, 1.0);
+    const Quadric cca = tube(a.ccaCentre, a.ccaAxis, Eigen::Vector3d::UnitX(), 1.0, 1.0);
+    const Eigen::Vector3d u = a.ccaAxis.normalized();
+    const Eigen::Vector3d zPerp = zAxis - zAxis.dot(u) * u;
+    const double ijvWall2 = std::pow(1.0 + a.ijvWallMm / 2.0, 2);
+    const double trachealWall2 = std::pow(1.0 + a.tracheaWallMm / 9.0, 2);
+    constexpr std::size_t kMaxGaps = 8;
+    std::array<Quadric::Line, kMaxGaps> gapLines{};
+    const std::size_t gaps = std::min(a.gaps.size(), kMaxGaps);
+    const double invCell = 1.0 / kScattererCellMm;
+    const std::uint64_t seed = mix(s.seed + 0x5EEDULL);
+
+    int contactColumns = 0;
+    for (int col = 0; col < w; ++col) {
+        const double lateral = (col + 0.5 - 0.5 * w) * dx;
+        const Eigen::Vector3d face = faceCentre + xAxis * lateral;
+        const double faceDepth = skinDepthMm(skin, face);
+        auto* out = field_.ptr<cv::Vec2f>(col);
+        constexpr std::ptrdiff_t stride = 1;
+        if (faceDepth < -spec_.gelMm) {  // air under this element: nothing but the probe's own noise
+            for (int v = 0; v < h; ++v) {
+                out[v * stride] = cv::Vec2f(0.0F, 0.0F);
+            }
+            continue;
+        }
+        ++contactColumns;
+        const double indentation = std::max(0.0, faceDepth);
+        const auto neckLine = neck.alongLine(face, zAxis);
+        const auto ccaLine = cca.alongLine(face, zAxis);
+        const auto ijvLine = a.ijv.alongLine(face, zAxis);
+        const auto thyroidLine = a.thyroid.alongLine(face, zAxis);
+        const auto tracheaLine = a.trachea.alongLine(face, zAxis);  // q < 1 inside the air column
+        for (std::size_t k = 0; k < gaps; ++k) {
+            gapLines[k] = a.gaps[k].alongLine(face, zAxis);
+        }
+        const double g0 = (face - a.ccaCentre).dot(zPerp);
+        const double g1 = zAxis.dot(zPerp);
+        float shadow = 1.0F;
+        bool inAir = false;
+        bool inBone = false;
+        for (int v = 0; v < h; ++v) {
+            const double d = (v + 0.5) * dz;
+            // Where this sample's tissue was before the probe pressed it (tissue moves along the beam).
+            const double dp = d - indentation * rowGain_[static_cast<std::size_t>(h + v)];
+            float amp = 0.0F;
+            float spec = 0.0F;
+            const double rho2 = eval(neckLine, dp);
+            if (rho2 <= r * r) {
+                if (rho2 > rSkin2) {
+                    amp = kSkin;
+                } else if (rho2 > rFat2) {
+                    amp = kFat;
+                } else if (rho2 > rMuscle2) {
+                    // The sternocleidomastoid's fascicles: striations parallel to the skin.
+                    amp = kMuscle * (0.4F + 1.2F * striation(std::sqrt(rho2) / 0.9));
+                } else {
+                    amp = kDeep;
+                }
+                if (eval(thyroidLine, dp) < 1.0) {
+                    amp = kThyroid;
+                }
+                const double qt = eval(tracheaLine, dp);
+                if (qt < 1.0) {
+                    if (!inAir) {
+                        spec += kAirInterface;
+                        inAir = true;
+                    }
+                    amp = 0.0F;
+                } else if (qt < trachealWall2) {
+                    amp = kCartilage;
+                }
+                for (std::size_t k = 0; k < gaps; ++k) {
+                    if (eval(gapLines[k], dp) < 1.0) {
+                        amp = kGap;
+                    }
+                }
+                const double qv = eval(ijvLine, dp);
+                if (qv < 1.0) {
+                    amp = kBlood;
+                } else if (qv < ijvWall2) {
+                    amp = kVeinWall;
+                }
+                const double rc2 = eval(ccaLine, dp);
+                if (rc2 < (rOut + 0.5) * (rOut + 0.5)) {
+                    if (rc2 < rL * rL) {
+                        amp = kBlood;
+                    } else if (rc2 < rI * rI) {
+                        amp = kIntima;
+                    } else if (rc2 < rMa * rMa) {
+                        amp = kMedia;
+                    } else if (rc2 < rOut * rOut) {
+                        amp = kAdventitia;
+                    }
+                    // Specular echoes of the two interfaces, strongest where they face the beam.
+                    const double rho = std::sqrt(rc2);
+                    const double li = (rho - rL) / specularWidth;
+                    const double ma = (rho - rMa) / specularWidth;
+                    if (std::abs(li) < 3.0 || std::abs(ma) < 3.0) {
+                        const double cosTheta = std::min(1.0, std::abs(g0 + dp * g1) / std::max(1e-6, rho));
+                        const double facing =
+                            std::exp(-2.0 * (1.0 - cosTheta) / (kSpecularWidthRad * kSpecularWidthRad));
+                        spec += static_cast<float>(
+                            facing * (kSpecularLi * std::exp(-li * li) + kSpecularMa * std::exp(-ma * ma)));
+                    }
+                }
+                if (rho2 < rBone2) {
+                    if (!inBone) {
+                        spec += kBoneSurface;
+                        inBone = true;
+                    }
+                    amp = kDeep;
+                }
+            }
+            const float level = shadow * rowGain_[static_cast<std::size_t>(v)];
+            if (amp == 0.0F && spec == 0.0F) {
+                out[v * stride] = cv::Vec2f(0.0F, 0.0F);
+                if (inAir || inBone) {
+                    shadow = kShadow;
+                }
+                continue;
+            }
+            const Eigen::Vector3d p = face + zAxis * dp;
+            const auto ix = cell(p.x() * invCell);
+            const auto iy = cell(p.y() * invCell);
+            const auto iz = cell(p.z() * invCell);
+            float re = 0.0F;
+            float im = 0.0F;
+            scatterer(mix(seed ^ (static_cast<std::uint64_t>(ix) * 0x9E3779B97F4A7C15ULL) ^
+                          (static_cast<std::uint64_t>(iy) * 0xC2B2AE3D27D4EB4FULL) ^
+                          (static_cast<std::uint64_t>(iz) * 0x165667B19E3779F9ULL)),
+                      re, im);
+            out[v * stride] = cv::Vec2f(level * (amp * re + spec), level * amp * im);
+            if (inAir || inBone) {
+                shadow = kShadow;
+            }
+        }
+    }
+    frame_.contactFraction = static_cast<double>(contactColumns) / w;
+
+    // The point-spread function: axial pulse and lateral beam, both Gaussian (FWHM = the resolutions).
+    cv::GaussianBlur(field_, transposed_, cv::Size(0, 0), spec_.axialResolutionMm / (2.355 * dz),
+                     spec_.lateralResolutionMm / (2.355 * dx));
+    cv::transpose(transposed_, blurred_);
+    // Envelope with the probe's electronic noise (it changes every frame), then log compression.
+    std::uint64_t noiseState = mix(static_cast<std::uint64_t>(std::llround(tS * 1e4)) + s.seed) | 1U;
+    const float noise = static_cast<float>(kWhiteAmplitude * std::pow(10.0, -spec_.dynamicRangeDb / 20.0));
+    for (int v = 0; v < h; ++v) {
+        const auto* in = blurred_.ptr<cv::Vec2f>(v);
+        auto* env = frame_.envelope.ptr<float>(v) + area.x;
+        auto* grey = frame_.grey.ptr<unsigned char>(v) + area.x;
+        for (int col = 0; col < w; ++col) {
+            float nr = 0.0F;
+            float ni = 0.0F;
+            noiseState ^= noiseState << 13U;  // xorshift64: a fresh noise stream for every frame time
+            noiseState ^= noiseState >> 7U;
+            noiseState ^= noiseState << 17U;
+            scatterer(noiseState, nr, ni);
+            const float re = in[col][0] + noise * nr;
+            const float im = in[col][1] + noise * ni;
+            const float e = std::sqrt(re * re + im * im);
+            env[col] = e;
+            std::uint32_t bits = 0;
+            std::memcpy(&bits, &e, sizeof(bits));
+            grey[col] = logLut_[bits >> 15U];
+        }
+    }
+    return frame_;
+}
+
+}  // namespace sonopilot::sim

@@ -1,0 +1,172 @@
+// Realism checks of the virtual patient's B-mode image formation. The detector (engine/ultrasound) is used
+// only as a measuring instrument, and the real images' contrast is measured here, not typed in.
+
+#include <QtTest>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "sonopilot/sim/anatomy.hpp"
+#include "sonopilot/sim/bmode.hpp"
+#include "sonopilot/ultrasound/analyzer.hpp"
+
+using namespace sonopilot;
+using namespace sonopilot::sim;
+
+namespace {
+
+double spacing() {
+    return ProbeSpec{}.pixelMm();
+}
+
+// Mean envelope over a row band of the image area: the strength of an echo at those depths.
+double bandMean(const RenderedFrame& f, int y0, int y1) {
+    return cv::mean(f.envelope(f.imageArea).rowRange(std::max(0, y0), std::min(f.envelope.rows, y1)))[0];
+}
+
+}  // namespace
+
+class TestSimBmode : public QObject {
+    Q_OBJECT
+
+private slots:
+    void speckleIsFullyDeveloped() {
+        // Homogeneous deep tissue: lateral to the IJV, below the muscle, above the bone.
+        Subject s;
+        s.speckle = 1.0;
+        BModeRenderer renderer;
+        const auto& f = renderer.render(s, probeOverCca(s, 25.0, 0.0), 0.0);
+        const double dz = renderer.spec().pixelMm();
+        const cv::Rect area = f.imageArea;
+        const cv::Mat patch = f.envelope(cv::Range(static_cast<int>(16.0 / dz), static_cast<int>(26.0 / dz)),
+                                         cv::Range(area.x + 30, area.x + area.width - 30));
+        // SNR per row (the TGC-corrected gain is constant along a row), then averaged.
+        double snr = 0.0;
+        for (int r = 0; r < patch.rows; ++r) {
+            cv::Scalar mean;
+            cv::Scalar sd;
+            cv::meanStdDev(patch.row(r), mean, sd);
+            snr += mean[0] / sd[0];
+        }
+        snr /= patch.rows;
+        qInfo("envelope SNR in homogeneous tissue: %.3f (Rayleigh: 1.91)", snr);
+        QVERIFY2(std::abs(snr - 1.91) < 0.191, qPrintable(QString::number(snr)));
+    }
+
+    void lumenToWallContrastIsInTheRealRange() {
+        // The real images' range of wall-to-lumen contrast, measured by the same instrument on every one.
+        ultrasound::BModeAnalyzer analyzer;
+        double lo = 1e9;
+        double hi = 0.0;
+        const std::string dir = SONOPILOT_SHARED_DATA "/carotid-cy/images/";
+        for (const char* id : {"AAAAA", "AAAAU", "AAABD", "AAACE", "AAAER", "AAAFB", "AAAGR", "AAAHG",
+                               "AAAIO", "AAAIX", "AAAJY", "AAAKM", "AAAMG", "AAAMS", "AAANS", "AAAOO"}) {
+            const cv::Mat grey = cv::imread(dir + id + ".png", cv::IMREAD_GRAYSCALE);
+            QVERIFY2(!grey.empty(), id);
+            const auto& a = analyzer.analyze(grey, 0.06);
+            QVERIFY(a.cca.cca);
+            lo = std::min(lo, a.cca.candidates.front().wallRatio);
+            hi = std::max(hi, a.cca.candidates.front().wallRatio);
+        }
+        Subject s;
+        BModeRenderer renderer;
+        const auto& f = renderer.render(s, probeOverCca(s, 0.0, -0.5), 0.0);
+        const auto& sim = analyzer.analyze(f.grey, spacing());
+        QVERIFY2(sim.cca.cca, sim.cca.reason);
+        const double ratio = sim.cca.candidates.front().wallRatio;
+        qInfo("wall-to-lumen contrast: real %.1f-%.1f, virtual patient %.1f", lo, hi, ratio);
+        QVERIFY2(ratio >= lo && ratio <= hi,
+                 qPrintable(QString("%1 not in [%2, %3]").arg(ratio).arg(lo).arg(hi)));
+    }
+
+    void farWallDoubleLineFadesOffAxis() {
+        Subject s;
+        BModeRenderer renderer;
+        const double dz = renderer.spec().pixelMm();
+        double previous = 1e9;
+        for (const double offset : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0}) {
+            const auto& f = renderer.render(s, probeOverCca(s, offset, -0.5), 0.0);
+            // The far wall's lumen-intima echo: around depth + lumen radius below the face.
+            const double rL = 0.5 * std::sqrt(std::max(0.0, s.ccaDiameterMm * s.ccaDiameterMm / 4.0 * 4.0 -
+                                                                4.0 * offset * offset));
+            const int row = static_cast<int>((s.ccaDepthMm + 0.5 + rL) / dz);
+            const double echo = bandMean(f, row - 4, row + 4);
+            qInfo("plane %.1f mm off axis: far-wall LI echo %.3f", offset, echo);
+            QVERIFY2(echo < previous, qPrintable(QString("not fading at %1 mm").arg(offset)));
+            previous = echo;
+        }
+    }
+
+    void ijvHalvesWhereTheCcaHolds() {
+        Subject s;
+        QCOMPARE(ijvCompressedDiameterMm(s, s.ijvCollapseMm), 0.5 * s.ijvDiameterMm);
+        const double cca = ccaCompressedDiameterMm(s, s.ijvCollapseMm);
+        QVERIFY(cca > 0.9 * s.ccaDiameterMm);
+        QVERIFY(ccaCompressedDiameterMm(s, 7.0) > 0.9 * s.ccaDiameterMm);  // even at the paper's 7 mm press
+        QVERIFY(ijvCompressedDiameterMm(s, 7.0) < 0.35 * s.ijvDiameterMm);
+    }
+
+    void noContactIsBlack() {
+        Subject s;
+        BModeRenderer renderer;
+        const auto& f = renderer.render(s, probeOverCca(s, 0.0, 5.0), 0.0);  // 5 mm above the skin
+        QCOMPARE(f.contactFraction, 0.0);
+        QVERIFY2(cv::mean(f.grey)[0] < 3.0, qPrintable(QString::number(cv::mean(f.grey)[0])));
+        double maxGrey = 0.0;
+        cv::minMaxLoc(f.grey, nullptr, &maxGrey);
+        QVERIFY(maxGrey > 0.0);  // the probe's own noise is there
+    }
+
+    void tiltGivesADarkBandOnTheLiftedSide_data() {
+        QTest::addColumn<double>("tiltDeg");
+        QTest::addColumn<int>("side");
+        QTest::newRow("tilted one way") << 8.0 << static_cast<int>(ultrasound::Side::Right);
+        QTest::newRow("tilted the other") << -8.0 << static_cast<int>(ultrasound::Side::Left);
+    }
+    void tiltGivesADarkBandOnTheLiftedSide() {
+        QFETCH(double, tiltDeg);
+        QFETCH(int, side);
+        Subject s;
+        // Rotate about the elevation axis (tilt along the array): one end of the face lifts off the skin.
+        ProbePose pose = probeOverCca(s, 0.0, 0.0);
+        pose.patientFromProbe.rotate(
+            Eigen::AngleAxisd(tiltDeg * 3.14159265 / 180.0, Eigen::Vector3d::UnitY()));
+        BModeRenderer renderer;
+        const auto& f = renderer.render(s, pose, 0.0);
+        QVERIFY(f.contactFraction < 0.95 && f.contactFraction > 0.3);
+        ultrasound::BModeAnalyzer analyzer;
+        analyzer.setFixedArea(f.imageArea);
+        const auto& a = analyzer.analyze(f.grey, spacing());
+        QVERIFY(a.partialContact.partial);
+        QCOMPARE(static_cast<int>(a.partialContact.side), side);
+    }
+
+    void renderingIsDeterministic() {
+        Subject s;
+        s.motion.breathingMm = 1.0;
+        BModeRenderer one;
+        BModeRenderer two;
+        const auto pose = probeOverCca(s, 1.0, -1.0);
+        const cv::Mat a = one.render(s, pose, 2.5).grey.clone();
+        const cv::Mat b = two.render(s, pose, 2.5).grey.clone();
+        QCOMPARE(cv::norm(a, b, cv::NORM_INF), 0.0);
+        Subject other = s;
+        other.seed = s.seed + 1;
+        QVERIFY(cv::norm(a, two.render(other, pose, 2.5).grey, cv::NORM_L1) > 0.0);
+    }
+
+    void theDetectorFindsTheVirtualCca() {
+        Subject s;
+        BModeRenderer renderer;
+        const auto& f = renderer.render(s, probeOverCca(s, 0.0, -0.5), 0.0);
+        QVERIFY(f.planeOffsetMm < 0.05);
+        ultrasound::BModeAnalyzer analyzer;
+        const auto& a = analyzer.analyze(f.grey, spacing());
+        QVERIFY2(a.cca.cca && a.cca.clear, a.cca.reason);
+        QVERIFY2(std::abs(*a.cca.diameterMm - s.ccaDiameterMm) < 1.0,
+                 qPrintable(QString::number(*a.cca.diameterMm)));
+    }
+};
+
+QTEST_GUILESS_MAIN(TestSimBmode)
+#include "test_sim_bmode.moc"
