@@ -74,9 +74,42 @@ inline double eval(const Quadric::Line& l, double t) {
     return (l.a * t + l.b) * t + l.c;
 }
 
+// The depths along a beam line where a quadric is below `level`: an interval, since q is convex along a line.
+struct Interval {
+    double lo = 0.0;
+    double hi = -1.0;  // empty by default
+    [[nodiscard]] bool contains(double t) const { return t > lo && t < hi; }
+};
+
+Interval below(const Quadric::Line& l, double level) {
+    constexpr double kInf = 1e30;
+    const double c = l.c - level;
+    if (l.a < 1e-12) {  // the beam runs along the quadric's open axis: q is linear in depth
+        if (std::abs(l.b) < 1e-12) {
+            return c < 0.0 ? Interval{-kInf, kInf} : Interval{};
+        }
+        const double t0 = -c / l.b;
+        return l.b > 0.0 ? Interval{-kInf, t0} : Interval{t0, kInf};
+    }
+    const double disc = l.b * l.b - 4.0 * l.a * c;
+    if (disc <= 0.0) {
+        return {};
+    }
+    const double root = std::sqrt(disc);
+    return {(-l.b - root) / (2.0 * l.a), (-l.b + root) / (2.0 * l.a)};
+}
+
 }  // namespace
 
 BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec) {
+    // The point-spread function's Gaussians (FWHM = the resolutions), cut at two standard deviations (96% of
+    // the energy): along the beam (the transposed field's rows) and across it.
+    const auto gaussian = [](double sigmaPx) {
+        const int half = std::max(1, static_cast<int>(std::ceil(2.0 * sigmaPx)));
+        return cv::getGaussianKernel(2 * half + 1, sigmaPx, CV_32F);
+    };
+    axialKernel_ = gaussian(spec_.axialResolutionMm / (2.355 * spec_.pixelMm()));
+    lateralKernel_ = gaussian(spec_.lateralResolutionMm / (2.355 * spec_.pixelMm()));
     // Log compression and grey map in one table indexed by a float's top 17 bits (exponent and 8 mantissa
     // bits): monotonic for positive floats, about 0.03 dB a step.
     logLut_.resize(1U << 17U);
@@ -148,7 +181,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const double ijvWall2 = std::pow(1.0 + a.ijvWallMm / 2.0, 2);
     const double trachealWall2 = std::pow(1.0 + a.tracheaWallMm / 9.0, 2);
     constexpr std::size_t kMaxGaps = 8;
-    std::array<Quadric::Line, kMaxGaps> gapLines{};
+    std::array<Interval, kMaxGaps> gapIn{};
     const std::size_t gaps = std::min(a.gaps.size(), kMaxGaps);
     const double invCell = 1.0 / kScattererCellMm;
     const std::uint64_t seed = mix(s.seed + 0x5EEDULL);
@@ -168,13 +201,24 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         }
         ++contactColumns;
         const double indentation = std::max(0.0, faceDepth);
+        // Where along this beam each structure lies: intervals of the undeformed depth, found once per line.
         const auto neckLine = neck.alongLine(face, zAxis);
         const auto ccaLine = cca.alongLine(face, zAxis);
+        const Interval inNeck = below(neckLine, r * r);
+        const Interval belowSkin = below(neckLine, rSkin2);
+        const Interval belowFat = below(neckLine, rFat2);
+        const Interval belowMuscle = below(neckLine, rMuscle2);
+        const Interval inBoneRegion = below(neckLine, rBone2);
+        const Interval nearCca = below(ccaLine, (rOut + 0.5) * (rOut + 0.5));
         const auto ijvLine = a.ijv.alongLine(face, zAxis);
-        const auto thyroidLine = a.thyroid.alongLine(face, zAxis);
+        const Interval ijvOuter = below(ijvLine, ijvWall2);
+        const Interval ijvLumen = below(ijvLine, 1.0);
+        const Interval thyroidIn = below(a.thyroid.alongLine(face, zAxis), 1.0);
         const auto tracheaLine = a.trachea.alongLine(face, zAxis);  // q < 1 inside the air column
+        const Interval tracheaOuter = below(tracheaLine, trachealWall2);
+        const Interval tracheaAir = below(tracheaLine, 1.0);
         for (std::size_t k = 0; k < gaps; ++k) {
-            gapLines[k] = a.gaps[k].alongLine(face, zAxis);
+            gapIn[k] = below(a.gaps[k].alongLine(face, zAxis), 1.0);
         }
         const double g0 = (face - a.ccaCentre).dot(zPerp);
         const double g1 = zAxis.dot(zPerp);
@@ -187,44 +231,41 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
             const double dp = d - indentation * rowGain_[static_cast<std::size_t>(h + v)];
             float amp = 0.0F;
             float spec = 0.0F;
-            const double rho2 = eval(neckLine, dp);
-            if (rho2 <= r * r) {
-                if (rho2 > rSkin2) {
+            if (inNeck.contains(dp)) {
+                if (!belowSkin.contains(dp)) {
                     amp = kSkin;
-                } else if (rho2 > rFat2) {
+                } else if (!belowFat.contains(dp)) {
                     amp = kFat;
-                } else if (rho2 > rMuscle2) {
+                } else if (!belowMuscle.contains(dp)) {
                     // The sternocleidomastoid's fascicles: striations parallel to the skin.
-                    amp = kMuscle * (0.4F + 1.2F * striation(std::sqrt(rho2) / 0.9));
+                    amp = kMuscle * (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, dp)) / 0.9));
                 } else {
                     amp = kDeep;
                 }
-                if (eval(thyroidLine, dp) < 1.0) {
+                if (thyroidIn.contains(dp)) {
                     amp = kThyroid;
                 }
-                const double qt = eval(tracheaLine, dp);
-                if (qt < 1.0) {
-                    if (!inAir) {
-                        spec += kAirInterface;
-                        inAir = true;
+                if (tracheaOuter.contains(dp)) {
+                    if (tracheaAir.contains(dp)) {
+                        if (!inAir) {
+                            spec += kAirInterface;
+                            inAir = true;
+                        }
+                        amp = 0.0F;
+                    } else {
+                        amp = kCartilage;
                     }
-                    amp = 0.0F;
-                } else if (qt < trachealWall2) {
-                    amp = kCartilage;
                 }
                 for (std::size_t k = 0; k < gaps; ++k) {
-                    if (eval(gapLines[k], dp) < 1.0) {
+                    if (gapIn[k].contains(dp)) {
                         amp = kGap;
                     }
                 }
-                const double qv = eval(ijvLine, dp);
-                if (qv < 1.0) {
-                    amp = kBlood;
-                } else if (qv < ijvWall2) {
-                    amp = kVeinWall;
+                if (ijvOuter.contains(dp)) {
+                    amp = ijvLumen.contains(dp) ? kBlood : kVeinWall;
                 }
-                const double rc2 = eval(ccaLine, dp);
-                if (rc2 < (rOut + 0.5) * (rOut + 0.5)) {
+                if (nearCca.contains(dp)) {
+                    const double rc2 = eval(ccaLine, dp);
                     if (rc2 < rL * rL) {
                         amp = kBlood;
                     } else if (rc2 < rI * rI) {
@@ -246,7 +287,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                             facing * (kSpecularLi * std::exp(-li * li) + kSpecularMa * std::exp(-ma * ma)));
                     }
                 }
-                if (rho2 < rBone2) {
+                if (inBoneRegion.contains(dp)) {
                     if (!inBone) {
                         spec += kBoneSurface;
                         inBone = true;
@@ -281,8 +322,8 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     frame_.contactFraction = static_cast<double>(contactColumns) / w;
 
     // The point-spread function: axial pulse and lateral beam, both Gaussian (FWHM = the resolutions).
-    cv::GaussianBlur(field_, transposed_, cv::Size(0, 0), spec_.axialResolutionMm / (2.355 * dz),
-                     spec_.lateralResolutionMm / (2.355 * dx));
+    cv::sepFilter2D(field_, transposed_, CV_32F, axialKernel_, lateralKernel_, cv::Point(-1, -1), 0.0,
+                    cv::BORDER_REFLECT_101);
     cv::transpose(transposed_, blurred_);
     // Envelope with the probe's electronic noise (it changes every frame), then log compression.
     std::uint64_t noiseState = mix(static_cast<std::uint64_t>(std::llround(tS * 1e4)) + s.seed) | 1U;

@@ -41,6 +41,8 @@ private:
     cv::Mat field_;       // CV_32FC2 complex scatterer field, transposed (a row per beam line)
     cv::Mat transposed_;  // after the point-spread function, still transposed
     cv::Mat blurred_;     // after the point-spread function
+    cv::Mat axialKernel_;
+    cv::Mat lateralKernel_;
     std::vector<float> rowGain_;
     std::vector<unsigned char> logLut_;
 };
