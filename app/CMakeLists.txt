@@ -4,7 +4,7 @@ add_library(sonopilot_cli STATIC
   cli/dispatcher.cpp cli/session_log.cpp cli/config_command.cpp cli/bench_command.cpp cli/selfcheck_command.cpp
   cli/detect_command.cpp cli/simulate_command.cpp)
 target_include_directories(sonopilot_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(sonopilot_cli PUBLIC Qt6::Core Sonopilot::Core Sonopilot::Devices Sonopilot::Ultrasound Sonopilot::Sim Sonopilot::Bench opencv_imgcodecs)
+target_link_libraries(sonopilot_cli PUBLIC Qt6::Core Sonopilot::Core Sonopilot::Devices Sonopilot::Ultrasound Sonopilot::Sim Sonopilot::Bench opencv_imgcodecs opencv_imgproc)
 sonopilot_target_defaults(sonopilot_cli)
 
 add_executable(sonopilot main.cpp)

@@ -9,6 +9,7 @@
 #include "sonopilot/core/errors.hpp"
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/bmode.hpp"
@@ -42,14 +43,20 @@ public:
                           tr("pose")});
         parser.addOption({"time", tr("Time in seconds (pulsation, breathing, motion events)."), tr("s"),
                           QStringLiteral("0")});
+        parser.addOption(
+            {"to", tr("sweep: the last pose x,y,z,rx,ry,rz (the first is --probe)."), tr("pose")});
+        parser.addOption({"steps", tr("sweep: frames along the path (2-64)."), tr("n"), QStringLiteral("8")});
     }
 
     ExitCode run(const QCommandLineParser& parser, const QStringList& args, Context& context) override {
         if (args.size() == 1 && args.first() == QLatin1String("frame")) {
             return renderFrame(parser, context);
         }
+        if (args.size() == 1 && args.first() == QLatin1String("sweep")) {
+            return renderSweep(parser, context);
+        }
         if (args.size() != 1 || args.first() != QLatin1String("cohort")) {
-            throw UsageError(tr("say what to simulate: cohort or frame").toStdString());
+            throw UsageError(tr("say what to simulate: cohort, frame or sweep").toStdString());
         }
         bool ok = false;
         const int count = parser.value("count").toInt(&ok);
@@ -80,42 +87,93 @@ public:
     }
 
 private:
-    static ExitCode renderFrame(const QCommandLineParser& parser, Context& context) {
-        if (!parser.isSet("subject") || !parser.isSet("out")) {
-            throw UsageError(tr("frame needs --subject FILE and --out PNG").toStdString());
+    // x,y,z,rx,ry,rz in mm and degrees.
+    static std::array<double, 6> poseValues(const QCommandLineParser& parser, const char* option) {
+        const QStringList parts = parser.value(option).split(',');
+        std::array<double, 6> v{};
+        bool ok = parts.size() == 6;
+        for (int i = 0; ok && i < 6; ++i) {
+            v[static_cast<std::size_t>(i)] = parts[i].toDouble(&ok);
         }
-        const auto subjects = sim::loadSubjects(parser.value("subject").toStdString());
-        const sim::Subject& subject = subjects.front();
-        sim::ProbePose pose = sim::probeOverCca(subject, 0.0, 0.0);
-        if (parser.isSet("probe")) {
-            const QStringList parts = parser.value("probe").split(',');
-            std::array<double, 6> v{};
-            bool ok = parts.size() == 6;
-            for (int i = 0; ok && i < 6; ++i) {
-                v[static_cast<std::size_t>(i)] = parts[i].toDouble(&ok);
-            }
-            if (!ok) {
-                throw UsageError("--probe: '" + parser.value("probe").toStdString() +
-                                 "' is not x,y,z,rx,ry,rz");
-            }
-            pose = sim::ProbePose::fromMmDeg(v[0], v[1], v[2], v[3], v[4], v[5]);
+        if (!ok) {
+            throw UsageError(std::string("--") + option + ": '" + parser.value(option).toStdString() +
+                             "' is not x,y,z,rx,ry,rz");
         }
+        return v;
+    }
+
+    static sim::ProbePose toPose(const std::array<double, 6>& v) {
+        return sim::ProbePose::fromMmDeg(v[0], v[1], v[2], v[3], v[4], v[5]);
+    }
+
+    static double timeOption(const QCommandLineParser& parser) {
         bool ok = false;
         const double t = parser.value("time").toDouble(&ok);
         if (!ok || t < 0.0) {
             throw UsageError("--time: '" + parser.value("time").toStdString() + "' is not a time >= 0");
         }
-        sim::BModeRenderer renderer;
-        const auto& frame = renderer.render(subject, pose, t);
-        if (!cv::imwrite(parser.value("out").toStdString(), frame.grey)) {
-            throw std::runtime_error("cannot write " + parser.value("out").toStdString());
+        return t;
+    }
+
+    static sim::Subject firstSubject(const QCommandLineParser& parser, const char* what) {
+        if (!parser.isSet("subject") || !parser.isSet("out")) {
+            throw UsageError(std::string(what) + " needs --subject FILE and --out PNG");
         }
+        return sim::loadSubjects(parser.value("subject").toStdString()).front();
+    }
+
+    static void writePng(const QString& path, const cv::Mat& image) {
+        if (!cv::imwrite(path.toStdString(), image)) {
+            throw std::runtime_error("cannot write " + path.toStdString());
+        }
+    }
+
+    static ExitCode renderFrame(const QCommandLineParser& parser, Context& context) {
+        const sim::Subject subject = firstSubject(parser, "frame");
+        const sim::ProbePose pose = parser.isSet("probe") ? toPose(poseValues(parser, "probe"))
+                                                          : sim::probeOverCca(subject, 0.0, 0.0);
+        sim::BModeRenderer renderer;
+        const auto& frame = renderer.render(subject, pose, timeOption(parser));
+        writePng(parser.value("out"), frame.grey);
         context.out << tr("rendered %1: contact %2%, indentation %3 mm, plane %4 mm from the CCA axis")
                            .arg(parser.value("out"))
                            .arg(std::round(frame.contactFraction * 100.0))
                            .arg(frame.indentationMm, 0, 'f', 2)
                            .arg(frame.planeOffsetMm, 0, 'f', 2)
                     << "\n";
+        return ExitCode::Ok;
+    }
+
+    static ExitCode renderSweep(const QCommandLineParser& parser, Context& context) {
+        const sim::Subject subject = firstSubject(parser, "sweep");
+        if (!parser.isSet("probe") || !parser.isSet("to")) {
+            throw UsageError("sweep needs --probe POSE (the start) and --to POSE (the end)");
+        }
+        const auto from = poseValues(parser, "probe");
+        const auto to = poseValues(parser, "to");
+        bool ok = false;
+        const int steps = parser.value("steps").toInt(&ok);
+        if (!ok || steps < 2 || steps > 64) {
+            throw UsageError("--steps: '" + parser.value("steps").toStdString() + "' is not in [2, 64]");
+        }
+        const double t0 = timeOption(parser);
+        // Each frame's image area at half size, side by side, the path's poses in order, 20 frames/s.
+        sim::BModeRenderer renderer;
+        const cv::Rect area = renderer.spec().imageArea();
+        const cv::Size tile(area.width / 2, area.height / 2);
+        cv::Mat strip(tile.height, tile.width * steps, CV_8UC1, cv::Scalar(0));
+        for (int i = 0; i < steps; ++i) {
+            const double f = static_cast<double>(i) / (steps - 1);
+            std::array<double, 6> v{};
+            for (std::size_t k = 0; k < 6; ++k) {
+                v[k] = from[k] + f * (to[k] - from[k]);
+            }
+            const auto& frame = renderer.render(subject, toPose(v), t0 + i * 0.05);
+            cv::Mat target = strip(cv::Rect(i * tile.width, 0, tile.width, tile.height));
+            cv::resize(frame.grey(frame.imageArea), target, tile, 0, 0, cv::INTER_AREA);
+        }
+        writePng(parser.value("out"), strip);
+        context.out << tr("rendered a strip of %1 frames: %2").arg(steps).arg(parser.value("out")) << "\n";
         return ExitCode::Ok;
     }
 };

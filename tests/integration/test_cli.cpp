@@ -342,6 +342,23 @@ private slots:
         QVERIFY2(e.err.contains("cca_depth"), qPrintable(e.err));
     }
 
+    void simulateSweepWritesAStrip() {
+        const auto subject = writeFile("sweep-subject.json", R"({"id": "sweep"})");
+        const QString png = home_.path() + "/sweep.png";
+        const auto r = run({"simulate", "sweep", "--subject", subject, "--probe", "23,-10,-4,0,22,0", "--to",
+                            "19,10,-4,0,22,0", "--steps", "5", "--out", png});
+        QVERIFY2(r.code == 0, qPrintable(r.err));
+        QFile f(png);
+        QVERIFY(f.exists() && f.size() > 1000);
+        QCOMPARE(
+            run({"simulate", "sweep", "--subject", subject, "--probe", "23,0,-4,0,22,0", "--out", png}).code,
+            2);
+        QCOMPARE(run({"simulate", "sweep", "--subject", subject, "--probe", "23,0,-4,0,22,0", "--to",
+                      "19,0,-4,0,22,0", "--steps", "1", "--out", png})
+                     .code,
+                 2);
+    }
+
     void japaneseTranslationIsUsed() {
         QProcessEnvironment ja;
         ja.insert("LANGUAGE", "ja");
