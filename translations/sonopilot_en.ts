@@ -274,119 +274,119 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="27"/>
-        <source>Virtual patients: write a cohort of subjects, or render a B-mode frame.</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="33"/>
-        <source>cohort: draw subjects from the physiological ranges; frame: render one B-mode frame.</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="34"/>
-        <source>cohort|frame</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="35"/>
+        <location filename="../app/cli/simulate_command.cpp" line="36"/>
         <source>Number of subjects (1-100000).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="35"/>
+        <location filename="../app/cli/simulate_command.cpp" line="36"/>
         <source>N</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="36"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
         <source>Random seed (non-negative integer).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="36"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
         <source>S</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
         <source>Cohort file to write.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
-        <location filename="../app/cli/simulate_command.cpp" line="39"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
         <source>file</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <location filename="../app/cli/simulate_command.cpp" line="39"/>
         <source>Draw from the tails and add confounders and motion events.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="39"/>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
         <source>Subject or cohort file (frame: its first subject).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="41"/>
+        <location filename="../app/cli/simulate_command.cpp" line="42"/>
         <source>Probe pose x,y,z,rx,ry,rz in mm and degrees, patient frame (default: over the CCA, normal to the skin, just touching).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="43"/>
-        <location filename="../app/cli/simulate_command.cpp" line="46"/>
+        <location filename="../app/cli/simulate_command.cpp" line="44"/>
+        <location filename="../app/cli/simulate_command.cpp" line="48"/>
         <source>pose</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="44"/>
+        <location filename="../app/cli/simulate_command.cpp" line="45"/>
         <source>Time in seconds (pulsation, breathing, motion events).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="44"/>
+        <location filename="../app/cli/simulate_command.cpp" line="45"/>
         <source>s</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="175"/>
+        <location filename="../app/cli/simulate_command.cpp" line="177"/>
         <source>rendered a strip of %1 frames: %2</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="137"/>
+        <location filename="../app/cli/simulate_command.cpp" line="139"/>
         <source>rendered %1: contact %2%, indentation %3 mm, plane %4 mm from the CCA axis</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="71"/>
+        <location filename="../app/cli/simulate_command.cpp" line="73"/>
         <source>--out FILE is required</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="46"/>
+        <location filename="../app/cli/simulate_command.cpp" line="48"/>
         <source>sweep: the last pose x,y,z,rx,ry,rz (the first is --probe).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="47"/>
+        <location filename="../app/cli/simulate_command.cpp" line="27"/>
+        <source>Virtual patients: write a cohort of subjects, or render B-mode frames.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="33"/>
+        <source>cohort: draw subjects from the physiological ranges; frame: render one B-mode frame; sweep: a strip of frames along a path.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="35"/>
+        <source>cohort|frame|sweep</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="49"/>
         <source>sweep: frames along the path (2-64).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="47"/>
+        <location filename="../app/cli/simulate_command.cpp" line="49"/>
         <source>n</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="58"/>
+        <location filename="../app/cli/simulate_command.cpp" line="60"/>
         <source>say what to simulate: cohort, frame or sweep</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="83"/>
+        <location filename="../app/cli/simulate_command.cpp" line="85"/>
         <source>wrote %1 subjects to %2</source>
         <translation type="unfinished"></translation>
     </message>

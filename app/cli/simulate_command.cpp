@@ -24,14 +24,15 @@ class SimulateCommand final : public Command {
 public:
     QString name() const override { return QStringLiteral("simulate"); }
     QString summary() const override {
-        return tr("Virtual patients: write a cohort of subjects, or render a B-mode frame.");
+        return tr("Virtual patients: write a cohort of subjects, or render B-mode frames.");
     }
 
     void addOptions(QCommandLineParser& parser) const override {
-        parser.addPositionalArgument(
-            tr("what"),
-            tr("cohort: draw subjects from the physiological ranges; frame: render one B-mode frame."),
-            tr("cohort|frame"));
+        parser.addPositionalArgument(tr("what"),
+                                     tr("cohort: draw subjects from the physiological ranges; frame: render "
+                                        "one B-mode frame; sweep: a strip "
+                                        "of frames along a path."),
+                                     tr("cohort|frame|sweep"));
         parser.addOption({"count", tr("Number of subjects (1-100000)."), tr("N"), QStringLiteral("30")});
         parser.addOption({"seed", tr("Random seed (non-negative integer)."), tr("S"), QStringLiteral("1")});
         parser.addOption({"out", tr("Cohort file to write."), tr("file")});
