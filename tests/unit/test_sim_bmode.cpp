@@ -8,6 +8,7 @@
 
 #include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/bmode.hpp"
+#include "sonopilot/sim/cohort.hpp"
 #include "sonopilot/ultrasound/analyzer.hpp"
 
 using namespace sonopilot;
@@ -153,6 +154,26 @@ private slots:
         Subject other = s;
         other.seed = s.seed + 1;
         QVERIFY(cv::norm(a, two.render(other, pose, 2.5).grey, cv::NORM_L1) > 0.0);
+    }
+
+    // Over a drawn cohort, a probe laid on the skin over the artery shows a CCA the detector finds, with its
+    // diameter. Not every one: a yawed artery leaves the plane and an adjacent IJV can merge with it, which
+    // is what the probe sequence is for.
+    void theDetectorFindsTheCcaAcrossACohort() {
+        const auto cohort = drawCohort(30, 1, false);
+        BModeRenderer renderer;
+        ultrasound::BModeAnalyzer analyzer;
+        int found = 0;
+        int measured = 0;
+        for (const auto& s : cohort) {
+            const auto& f = renderer.render(s, probeOverCca(s, 0.0, -0.5), 0.0);
+            const auto& a = analyzer.analyze(f.grey, renderer.spec().pixelMm());
+            found += a.cca.cca ? 1 : 0;
+            measured += a.cca.cca && std::abs(*a.cca.diameterMm - s.ccaDiameterMm) < 1.0 ? 1 : 0;
+        }
+        qInfo("CCA found on %d of 30 subjects, diameter within 1 mm on %d", found, measured);
+        QVERIFY(found >= 27);
+        QVERIFY(measured >= 21);
     }
 
     void theDetectorFindsTheVirtualCca() {

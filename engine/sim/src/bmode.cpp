@@ -35,9 +35,9 @@ constexpr float kShadow = 0.03F;  // what is left behind air or bone (reverberat
 constexpr double kSpecularWidthRad =
     0.105;  // 6 degrees: the interface must face the beam within a few degrees
 constexpr double kDeformationDepthMm = 12.0;  // the probe's indentation decays with this depth into tissue
-constexpr double kTgcDbCmMhz = 0.5;           // time-gain compensation assumes this attenuation
-constexpr double kWhiteAmplitude = 3.0;       // envelope shown as white
-constexpr double kDisplayGamma = 1.8;         // the scanner's grey map over the log-compressed range
+constexpr double kTgcDbCmMhz = 0.65;     // TGC as a sonographer sets it: the middle of the attenuation range
+constexpr double kWhiteAmplitude = 3.0;  // envelope shown as white
+constexpr double kDisplayGamma = 1.8;    // the scanner's grey map over the log-compressed range
 constexpr double kScattererCellMm = 0.07;
 
 inline std::uint64_t mix(std::uint64_t x) {
