@@ -99,6 +99,80 @@ Interval below(const Quadric::Line& l, double level) {
     return {(-l.b - root) / (2.0 * l.a), (-l.b + root) / (2.0 * l.a)};
 }
 
+// The regions a beam line can cross, as bits of a mask.
+enum Region : std::size_t {
+    rInNeck,
+    rBelowSkin,
+    rBelowFat,
+    rBelowMuscle,
+    rInBone,
+    rNearCca,
+    rIjvOuter,
+    rIjvLumen,
+    rThyroid,
+    rTracheaOuter,
+    rTracheaAir,
+    rFirstGap,
+};
+constexpr std::size_t kMaxGaps = 8;
+constexpr std::size_t kRegions = rFirstGap + kMaxGaps;
+
+struct Boundary {
+    double t = 0.0;
+    std::size_t region = 0;
+};
+
+// What a run of samples between two boundaries is made of: a base echogenicity, and which per-sample work it
+// needs (the muscle's striations, the CCA's layers and specular echoes, a shadowing surface).
+struct Segment {
+    float amp = 0.0F;
+    bool muscle = false;
+    bool nearCca = false;
+    bool air = false;
+    bool bone = false;
+};
+
+Segment describeSegment(std::uint32_t inside) {
+    const auto in = [inside](std::size_t region) { return (inside & (1U << region)) != 0U; };
+    Segment s;
+    if (!in(rInNeck)) {
+        return s;  // gel or air outside the skin: anechoic
+    }
+    if (!in(rBelowSkin)) {
+        s.amp = kSkin;
+    } else if (!in(rBelowFat)) {
+        s.amp = kFat;
+    } else if (!in(rBelowMuscle)) {
+        s.muscle = true;
+    } else {
+        s.amp = kDeep;
+    }
+    // Later structures lie over earlier ones.
+    if (in(rThyroid)) {
+        s.amp = kThyroid;
+        s.muscle = false;
+    }
+    if (in(rTracheaOuter)) {
+        s.air = in(rTracheaAir);
+        s.amp = s.air ? 0.0F : kCartilage;
+        s.muscle = false;
+    }
+    for (std::size_t k = rFirstGap; k < kRegions; ++k) {
+        if (in(k)) {
+            s.amp = kGap;
+            s.muscle = false;
+        }
+    }
+    if (in(rIjvOuter)) {
+        s.amp = in(rIjvLumen) ? kBlood : kVeinWall;
+        s.muscle = false;
+    }
+    s.nearCca = in(rNearCca);
+    s.muscle = s.muscle && !s.nearCca;
+    s.bone = in(rInBone);
+    return s;
+}
+
 }  // namespace
 
 BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec) {
@@ -180,9 +254,8 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const Eigen::Vector3d zPerp = zAxis - zAxis.dot(u) * u;
     const double ijvWall2 = std::pow(1.0 + a.ijvWallMm / 2.0, 2);
     const double trachealWall2 = std::pow(1.0 + a.tracheaWallMm / 9.0, 2);
-    constexpr std::size_t kMaxGaps = 8;
-    std::array<Interval, kMaxGaps> gapIn{};
     const std::size_t gaps = std::min(a.gaps.size(), kMaxGaps);
+    std::array<Boundary, 2 * kRegions> boundaries{};
     const double invCell = 1.0 / kScattererCellMm;
     const std::uint64_t seed = mix(s.seed + 0x5EEDULL);
 
@@ -204,22 +277,44 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         // Where along this beam each structure lies: intervals of the undeformed depth, found once per line.
         const auto neckLine = neck.alongLine(face, zAxis);
         const auto ccaLine = cca.alongLine(face, zAxis);
-        const Interval inNeck = below(neckLine, r * r);
-        const Interval belowSkin = below(neckLine, rSkin2);
-        const Interval belowFat = below(neckLine, rFat2);
-        const Interval belowMuscle = below(neckLine, rMuscle2);
-        const Interval inBoneRegion = below(neckLine, rBone2);
-        const Interval nearCca = below(ccaLine, (rOut + 0.5) * (rOut + 0.5));
         const auto ijvLine = a.ijv.alongLine(face, zAxis);
-        const Interval ijvOuter = below(ijvLine, ijvWall2);
-        const Interval ijvLumen = below(ijvLine, 1.0);
-        const Interval thyroidIn = below(a.thyroid.alongLine(face, zAxis), 1.0);
         const auto tracheaLine = a.trachea.alongLine(face, zAxis);  // q < 1 inside the air column
-        const Interval tracheaOuter = below(tracheaLine, trachealWall2);
-        const Interval tracheaAir = below(tracheaLine, 1.0);
+        std::array<Interval, kRegions> regions{};
+        regions[rInNeck] = below(neckLine, r * r);
+        regions[rBelowSkin] = below(neckLine, rSkin2);
+        regions[rBelowFat] = below(neckLine, rFat2);
+        regions[rBelowMuscle] = below(neckLine, rMuscle2);
+        regions[rInBone] = below(neckLine, rBone2);
+        regions[rNearCca] = below(ccaLine, (rOut + 0.5) * (rOut + 0.5));
+        regions[rIjvOuter] = below(ijvLine, ijvWall2);
+        regions[rIjvLumen] = below(ijvLine, 1.0);
+        regions[rThyroid] = below(a.thyroid.alongLine(face, zAxis), 1.0);
+        regions[rTracheaOuter] = below(tracheaLine, trachealWall2);
+        regions[rTracheaAir] = below(tracheaLine, 1.0);
         for (std::size_t k = 0; k < gaps; ++k) {
-            gapIn[k] = below(a.gaps[k].alongLine(face, zAxis), 1.0);
+            regions[rFirstGap + k] = below(a.gaps[k].alongLine(face, zAxis), 1.0);
         }
+        // Their end-points in depth order: walking down the beam, the set of regions containing the sample
+        // changes only there (the undeformed depth grows with the row).
+        std::size_t events = 0;
+        for (std::size_t k = 0; k < kRegions; ++k) {
+            if (regions[k].hi > regions[k].lo) {
+                boundaries[events++] = Boundary{regions[k].lo, k};
+                boundaries[events++] = Boundary{regions[k].hi, k};
+            }
+        }
+        std::sort(boundaries.begin(), boundaries.begin() + static_cast<std::ptrdiff_t>(events),
+                  [](const Boundary& x, const Boundary& y) { return x.t < y.t; });
+        const double dp0 = 0.5 * dz - indentation * rowGain_[static_cast<std::size_t>(h)];
+        std::uint32_t inside = 0;
+        for (std::size_t k = 0; k < kRegions; ++k) {
+            inside |= regions[k].contains(dp0) ? (1U << k) : 0U;
+        }
+        std::size_t next = 0;
+        while (next < events && boundaries[next].t <= dp0) {
+            ++next;
+        }
+        Segment segment = describeSegment(inside);
         const double g0 = (face - a.ccaCentre).dot(zPerp);
         const double g1 = zAxis.dot(zPerp);
         float shadow = 1.0F;
@@ -229,71 +324,52 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
             const double d = (v + 0.5) * dz;
             // Where this sample's tissue was before the probe pressed it (tissue moves along the beam).
             const double dp = d - indentation * rowGain_[static_cast<std::size_t>(h + v)];
-            float amp = 0.0F;
+            if (next < events && dp >= boundaries[next].t) {
+                while (next < events && dp >= boundaries[next].t) {
+                    inside ^= 1U << boundaries[next].region;
+                    ++next;
+                }
+                segment = describeSegment(inside);
+            }
+            float amp = segment.amp;
             float spec = 0.0F;
-            if (inNeck.contains(dp)) {
-                if (!belowSkin.contains(dp)) {
-                    amp = kSkin;
-                } else if (!belowFat.contains(dp)) {
-                    amp = kFat;
-                } else if (!belowMuscle.contains(dp)) {
-                    // The sternocleidomastoid's fascicles: striations parallel to the skin.
-                    amp = kMuscle * (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, dp)) / 0.9));
-                } else {
-                    amp = kDeep;
+            if (segment.muscle) {
+                // The sternocleidomastoid's fascicles: striations parallel to the skin.
+                amp = kMuscle * (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, dp)) / 0.9));
+            }
+            if (segment.air && !inAir) {
+                spec += kAirInterface;
+                inAir = true;
+            }
+            if (segment.nearCca) {
+                const double rc2 = eval(ccaLine, dp);
+                if (rc2 < rL * rL) {
+                    amp = kBlood;
+                } else if (rc2 < rI * rI) {
+                    amp = kIntima;
+                } else if (rc2 < rMa * rMa) {
+                    amp = kMedia;
+                } else if (rc2 < rOut * rOut) {
+                    amp = kAdventitia;
                 }
-                if (thyroidIn.contains(dp)) {
-                    amp = kThyroid;
+                // Specular echoes of the two interfaces, strongest where they face the beam.
+                const double rho = std::sqrt(rc2);
+                const double li = (rho - rL) / specularWidth;
+                const double ma = (rho - rMa) / specularWidth;
+                if (std::abs(li) < 3.0 || std::abs(ma) < 3.0) {
+                    const double cosTheta = std::min(1.0, std::abs(g0 + dp * g1) / std::max(1e-6, rho));
+                    const double facing =
+                        std::exp(-2.0 * (1.0 - cosTheta) / (kSpecularWidthRad * kSpecularWidthRad));
+                    spec += static_cast<float>(
+                        facing * (kSpecularLi * std::exp(-li * li) + kSpecularMa * std::exp(-ma * ma)));
                 }
-                if (tracheaOuter.contains(dp)) {
-                    if (tracheaAir.contains(dp)) {
-                        if (!inAir) {
-                            spec += kAirInterface;
-                            inAir = true;
-                        }
-                        amp = 0.0F;
-                    } else {
-                        amp = kCartilage;
-                    }
+            }
+            if (segment.bone) {
+                if (!inBone) {
+                    spec += kBoneSurface;
+                    inBone = true;
                 }
-                for (std::size_t k = 0; k < gaps; ++k) {
-                    if (gapIn[k].contains(dp)) {
-                        amp = kGap;
-                    }
-                }
-                if (ijvOuter.contains(dp)) {
-                    amp = ijvLumen.contains(dp) ? kBlood : kVeinWall;
-                }
-                if (nearCca.contains(dp)) {
-                    const double rc2 = eval(ccaLine, dp);
-                    if (rc2 < rL * rL) {
-                        amp = kBlood;
-                    } else if (rc2 < rI * rI) {
-                        amp = kIntima;
-                    } else if (rc2 < rMa * rMa) {
-                        amp = kMedia;
-                    } else if (rc2 < rOut * rOut) {
-                        amp = kAdventitia;
-                    }
-                    // Specular echoes of the two interfaces, strongest where they face the beam.
-                    const double rho = std::sqrt(rc2);
-                    const double li = (rho - rL) / specularWidth;
-                    const double ma = (rho - rMa) / specularWidth;
-                    if (std::abs(li) < 3.0 || std::abs(ma) < 3.0) {
-                        const double cosTheta = std::min(1.0, std::abs(g0 + dp * g1) / std::max(1e-6, rho));
-                        const double facing =
-                            std::exp(-2.0 * (1.0 - cosTheta) / (kSpecularWidthRad * kSpecularWidthRad));
-                        spec += static_cast<float>(
-                            facing * (kSpecularLi * std::exp(-li * li) + kSpecularMa * std::exp(-ma * ma)));
-                    }
-                }
-                if (inBoneRegion.contains(dp)) {
-                    if (!inBone) {
-                        spec += kBoneSurface;
-                        inBone = true;
-                    }
-                    amp = kDeep;
-                }
+                amp = kDeep;
             }
             const float level = shadow * rowGain_[static_cast<std::size_t>(v)];
             if (amp == 0.0F && spec == 0.0F) {
