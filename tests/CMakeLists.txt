@@ -43,3 +43,4 @@ sonopilot_test(test_ultrasound_alloc SOURCES unit/test_ultrasound_alloc.cpp
 sonopilot_test(test_sim_subject SOURCES unit/test_sim_subject.cpp LIBS Sonopilot::Sim LABELS unit engine)
 sonopilot_test(test_sim_bmode SOURCES unit/test_sim_bmode.cpp
   LIBS Sonopilot::Sim Sonopilot::Ultrasound opencv_imgcodecs LABELS unit engine)
+sonopilot_test(test_sim_tissue SOURCES unit/test_sim_tissue.cpp LIBS Sonopilot::Sim LABELS unit engine)
