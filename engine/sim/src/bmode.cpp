@@ -114,7 +114,7 @@ enum Region : std::size_t {
     rTracheaAir,
     rFirstGap,
 };
-constexpr std::size_t kMaxGaps = 8;
+constexpr std::size_t kMaxGaps = kMaxConfounders;
 constexpr std::size_t kRegions = rFirstGap + kMaxGaps;
 
 struct Boundary {
@@ -254,7 +254,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const Eigen::Vector3d zPerp = zAxis - zAxis.dot(u) * u;
     const double ijvWall2 = std::pow(1.0 + a.ijvWallMm / 2.0, 2);
     const double trachealWall2 = std::pow(1.0 + a.tracheaWallMm / 9.0, 2);
-    const std::size_t gaps = std::min(a.gaps.size(), kMaxGaps);
+    const std::size_t gaps = a.gaps.size();  // at most kMaxConfounders: the subject file is checked
     std::array<Boundary, 2 * kRegions> boundaries{};
     const double invCell = 1.0 / kScattererCellMm;
     const std::uint64_t seed = mix(s.seed + 0x5EEDULL);

@@ -158,8 +158,10 @@ Subject subjectFromJson(const nlohmann::json& j, const std::string& origin) {
         } else if (name == "motion") {
             s.motion = motionFromJson(value, origin);
         } else if (name == "confounders") {
-            if (!value.is_array()) {
-                throw ConfigError("confounders", value.dump(), "must be an array", origin);
+            if (!value.is_array() || value.size() > kMaxConfounders) {
+                throw ConfigError(
+                    "confounders", value.dump().substr(0, 60),
+                    "must be an array of at most " + std::to_string(kMaxConfounders) + " dark gaps", origin);
             }
             for (std::size_t i = 0; i < value.size(); ++i) {
                 s.confounders.push_back(

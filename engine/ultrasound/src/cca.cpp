@@ -415,7 +415,6 @@ void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws
                 auto& band = ws.bands[static_cast<std::size_t>(bandIndex)];
                 band.y0.assign(static_cast<std::size_t>(n), -1);
                 band.y1.assign(static_cast<std::size_t>(n), -1);
-                band.seed.assign(static_cast<std::size_t>(n), -1);
             }
             auto& band = ws.bands[static_cast<std::size_t>(bandIndex)];
             const Run& r = ws.runs[static_cast<std::size_t>(ia)];
@@ -423,7 +422,6 @@ void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws
             if (band.y1[ci] < 0 || r.y1 - r.y0 > band.y1[ci] - band.y0[ci]) {
                 band.y0[ci] = r.y0;
                 band.y1[ci] = r.y1;
-                band.seed[ci] = (r.y0 + r.y1) / 2;
             }
         }
     }

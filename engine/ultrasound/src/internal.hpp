@@ -61,7 +61,6 @@ struct CcaWorkspace {
     struct Band {
         std::vector<int> y0;
         std::vector<int> y1;
-        std::vector<int> seed;
     };
     std::vector<Band> bands;
     std::vector<int> bandRoots;      ///< union-find root of each band

@@ -25,6 +25,9 @@ struct Motion {
     std::vector<MotionEvent> events;  ///< head turns and swallowing
 };
 
+/// The renderer draws up to this many confounding gaps; a subject file may not ask for more.
+inline constexpr std::size_t kMaxConfounders = 8;
+
 struct Confounder {
     double depthMm = 8.0;    ///< skin to centre
     double lengthMm = 12.0;  ///< along the neck
