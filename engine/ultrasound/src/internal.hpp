@@ -78,7 +78,7 @@ struct CcaWorkspace {
 
 struct WallWorkspace {
     std::vector<float> base;      ///< contour y per pixel column
-    std::vector<int> rowSums;     ///< per-row prefix sums over the band's rows
+    cv::Mat transposed;           ///< the wall band transposed (a row per pixel column); grows, never shrinks
     std::vector<int> gradient;    ///< outward gradient down one column of the band
     std::vector<int> columnSums;  ///< box sums down one column of the band
     std::array<std::vector<float>, 2>

@@ -13,6 +13,8 @@
 // I(y), which with y growing downwards points into the lumen. The text says "from inside towards outside of
 // the CCA"; that is what is implemented: increasing brightness away from the lumen.
 
+#include <opencv2/core.hpp>
+
 #include "internal.hpp"
 
 namespace sonopilot::ultrasound::detail {
@@ -33,6 +35,13 @@ void interpolate(const Polyline& contour, cv::Point offset, int xa, int xb, std:
         const auto& b = contour[std::min(k + 1, contour.size() - 1)];
         const float t = b.x > a.x ? std::clamp((fx - a.x) / (b.x - a.x), 0.0F, 1.0F) : 0.0F;
         base[static_cast<std::size_t>(x - xa)] = a.y + t * (b.y - a.y) - static_cast<float>(offset.y);
+    }
+}
+
+// sums[i] += sign * row[i]: one whole transposed row (a pixel column of the band), vectorised.
+void addRow(const unsigned char* __restrict row, int n, int* __restrict sums, int sign) {
+    for (int i = 0; i < n; ++i) {
+        sums[i] += sign * row[i];
     }
 }
 
@@ -80,25 +89,27 @@ void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorksp
     if (rows < 5) {
         return;
     }
-    // Horizontal box sums over the band's rows, from per-row prefix sums: cell(r, x) is the sum of the 2hx+1
-    // pixels centred on x (the wall's x range is kept hx away from the area's sides, so every box is whole).
+    // The band, transposed: each pixel column becomes a contiguous row. The horizontal box of 2hx+1 pixels
+    // around a column is then a running sum of neighbouring transposed rows, updated by one add and one
+    // subtract of whole rows as the column advances (the wall's x range is kept hx away from the area's
+    // sides: every box is whole).
     const int hx = g.px(0.3);
     const int xa2 = std::max(xa, hx);
     const int xb2 = std::min(xb, roi.cols - 1 - hx);
     if (xb2 - xa2 < 2) {
         return;
     }
-    const int span = xb2 - xa2 + 2 * hx + 2;  // prefix entries per row
-    ws.rowSums.resize(static_cast<std::size_t>(rows) * static_cast<std::size_t>(span));
-    for (int r = 0; r < rows; ++r) {
-        const unsigned char* row = roi.ptr<unsigned char>(rowA + r) + (xa2 - hx);
-        int* prefix = ws.rowSums.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(span);
-        int acc = 0;
-        prefix[0] = 0;
-        for (int i = 1; i < span; ++i) {
-            acc += row[i - 1];
-            prefix[i] = acc;
-        }
+    const int bandCols = xb2 - xa2 + 1 + 2 * hx;
+    if (ws.transposed.rows < bandCols ||
+        ws.transposed.cols < rows) {  // grows to the largest band, then stays
+        ws.transposed.create(std::max(bandCols, ws.transposed.rows), std::max(rows, ws.transposed.cols),
+                             CV_8UC1);
+    }
+    cv::Mat transposed = ws.transposed(cv::Rect(0, 0, rows, bandCols));
+    cv::transpose(roi(cv::Rect(xa2 - hx, rowA, bandCols, rows)), transposed);
+    ws.columnSums.assign(static_cast<std::size_t>(rows), 0);
+    for (int k = 0; k < 2 * hx; ++k) {  // the first box, less its last column (added at the loop's top)
+        addRow(transposed.ptr<unsigned char>(k), rows, ws.columnSums.data(), 1);
     }
     for (auto& c : ws.candidateY) {
         c.assign(static_cast<std::size_t>(width), kNaN);
@@ -108,27 +119,22 @@ void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorksp
     const int minSep = g.px(params.minImtMm);
     const int maxSep = g.px(params.maxImtMm);
     for (int x = 0; x < width; ++x) {
-        // This column of the band: horizontal box sums, then the outward gradient.
         if (x + xa < xa2 || x + xa > xb2) {
             continue;
         }
-        const int* column = ws.rowSums.data() + (x + xa - xa2);
+        // Slide the box to transposed rows j .. j + 2hx: add the column entering, drop the one that left.
+        const int j = x + xa - xa2;
+        addRow(transposed.ptr<unsigned char>(j + 2 * hx), rows, ws.columnSums.data(), 1);
+        if (j > 0) {
+            addRow(transposed.ptr<unsigned char>(j - 1), rows, ws.columnSums.data(), -1);
+        }
         const int base = static_cast<int>(ws.base[static_cast<std::size_t>(x)] + 0.5F) - rowA;
         const int ya = std::max(2, farWall ? base - inner : base - outer);
         const int yb = std::min(rows - 3, farWall ? base + outer : base + inner);
         if (yb - ya < 3) {
             continue;
         }
-        // Box sums of rows ya-2 .. yb+2 (whole boxes, so plain sums compare like means).
         int* gr = ws.gradient.data();
-        {
-            const int width2 = 2 * hx + 1;
-            const int* p = column + static_cast<std::ptrdiff_t>(ya - 2) * span;
-            int* c = ws.columnSums.data();
-            for (int r = ya - 2; r <= yb + 2; ++r, p += span) {
-                c[r] = p[width2] - p[0];
-            }
-        }
         const int* c = ws.columnSums.data();
         int gmax = 0;
         for (int r = ya - 1; r <= yb + 1; ++r) {
