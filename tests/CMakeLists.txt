@@ -44,3 +44,5 @@ sonopilot_test(test_sim_subject SOURCES unit/test_sim_subject.cpp LIBS Sonopilot
 sonopilot_test(test_sim_bmode SOURCES unit/test_sim_bmode.cpp
   LIBS Sonopilot::Sim Sonopilot::Ultrasound opencv_imgcodecs LABELS unit engine)
 sonopilot_test(test_sim_tissue SOURCES unit/test_sim_tissue.cpp LIBS Sonopilot::Sim LABELS unit engine)
+sonopilot_test(test_sim_rgbd SOURCES unit/test_sim_rgbd.cpp
+  LIBS Sonopilot::Sim opencv_imgcodecs nlohmann_json::nlohmann_json LABELS unit engine)

@@ -274,89 +274,104 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="36"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
         <source>Number of subjects (1-100000).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="36"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
         <source>N</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
         <source>Random seed (non-negative integer).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
         <source>S</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <location filename="../app/cli/simulate_command.cpp" line="39"/>
         <source>Cohort file to write.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="38"/>
-        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <location filename="../app/cli/simulate_command.cpp" line="39"/>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
         <source>file</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="39"/>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
         <source>Draw from the tails and add confounders and motion events.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
         <source>Subject or cohort file (frame: its first subject).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="42"/>
+        <location filename="../app/cli/simulate_command.cpp" line="43"/>
         <source>Probe pose x,y,z,rx,ry,rz in mm and degrees, patient frame (default: over the CCA, normal to the skin, just touching).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="44"/>
-        <location filename="../app/cli/simulate_command.cpp" line="48"/>
+        <location filename="../app/cli/simulate_command.cpp" line="45"/>
+        <location filename="../app/cli/simulate_command.cpp" line="49"/>
         <source>pose</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="45"/>
+        <location filename="../app/cli/simulate_command.cpp" line="46"/>
         <source>Time in seconds (pulsation, breathing, motion events).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="45"/>
+        <location filename="../app/cli/simulate_command.cpp" line="46"/>
         <source>s</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="177"/>
+        <location filename="../app/cli/simulate_command.cpp" line="51"/>
+        <source>rgbd: frames to write at 30 frames/s (1-10000).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="66"/>
+        <source>say what to simulate: cohort, frame, sweep or rgbd</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="166"/>
+        <source>wrote %1 RGB-D frames to %2</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="199"/>
         <source>rendered a strip of %1 frames: %2</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="139"/>
+        <location filename="../app/cli/simulate_command.cpp" line="145"/>
         <source>rendered %1: contact %2%, indentation %3 mm, plane %4 mm from the CCA axis</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="73"/>
+        <location filename="../app/cli/simulate_command.cpp" line="79"/>
         <source>--out FILE is required</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="48"/>
+        <location filename="../app/cli/simulate_command.cpp" line="49"/>
         <source>sweep: the last pose x,y,z,rx,ry,rz (the first is --probe).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="27"/>
+        <location filename="../app/cli/simulate_command.cpp" line="28"/>
         <source>Virtual patients: write a cohort of subjects, or render B-mode frames.</source>
         <translation type="unfinished"></translation>
     </message>
@@ -366,27 +381,23 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="35"/>
+        <location filename="../app/cli/simulate_command.cpp" line="36"/>
         <source>cohort|frame|sweep</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="49"/>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
         <source>sweep: frames along the path (2-64).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="49"/>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
+        <location filename="../app/cli/simulate_command.cpp" line="51"/>
         <source>n</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="60"/>
-        <source>say what to simulate: cohort, frame or sweep</source>
-        <translation type="unfinished"></translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="85"/>
+        <location filename="../app/cli/simulate_command.cpp" line="91"/>
         <source>wrote %1 subjects to %2</source>
         <translation type="unfinished"></translation>
     </message>

@@ -274,89 +274,104 @@
         <translation>対象</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="36"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
         <source>Number of subjects (1-100000).</source>
         <translation>被験者数（1〜100000）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="36"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
         <source>N</source>
         <translation>N</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
         <source>Random seed (non-negative integer).</source>
         <translation>乱数シード（0 以上の整数）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
         <source>S</source>
         <translation>S</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <location filename="../app/cli/simulate_command.cpp" line="39"/>
         <source>Cohort file to write.</source>
         <translation>書き出すコホートファイル。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="38"/>
-        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <location filename="../app/cli/simulate_command.cpp" line="39"/>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
         <source>file</source>
         <translation>ファイル</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="39"/>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
         <source>Draw from the tails and add confounders and motion events.</source>
         <translation>分布の裾から生成し、紛らわしい構造と動きのイベントを加えます。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
         <source>Subject or cohort file (frame: its first subject).</source>
         <translation>被験者またはコホートのファイル（frame: 最初の被験者）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="42"/>
+        <location filename="../app/cli/simulate_command.cpp" line="43"/>
         <source>Probe pose x,y,z,rx,ry,rz in mm and degrees, patient frame (default: over the CCA, normal to the skin, just touching).</source>
         <translation>プローブ姿勢 x,y,z,rx,ry,rz（mm と度、患者座標系。既定値: 総頸動脈の上で皮膚に垂直、接触した状態）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="44"/>
-        <location filename="../app/cli/simulate_command.cpp" line="48"/>
+        <location filename="../app/cli/simulate_command.cpp" line="45"/>
+        <location filename="../app/cli/simulate_command.cpp" line="49"/>
         <source>pose</source>
         <translation>姿勢</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="45"/>
+        <location filename="../app/cli/simulate_command.cpp" line="46"/>
         <source>Time in seconds (pulsation, breathing, motion events).</source>
         <translation>時刻（秒。拍動、呼吸、動きのイベント）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="45"/>
+        <location filename="../app/cli/simulate_command.cpp" line="46"/>
         <source>s</source>
         <translation>秒</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="177"/>
+        <location filename="../app/cli/simulate_command.cpp" line="51"/>
+        <source>rgbd: frames to write at 30 frames/s (1-10000).</source>
+        <translation>rgbd: 書き出すフレーム数（30 フレーム/秒、1〜10000）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="66"/>
+        <source>say what to simulate: cohort, frame, sweep or rgbd</source>
+        <translation>シミュレーション対象を指定してください: cohort、frame、sweep、rgbd のいずれか</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="166"/>
+        <source>wrote %1 RGB-D frames to %2</source>
+        <translation>%1 枚の RGB-D フレームを %2 に書き出しました</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="199"/>
         <source>rendered a strip of %1 frames: %2</source>
         <translation>%1 枚の画像を帯状に描画しました: %2</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="139"/>
+        <location filename="../app/cli/simulate_command.cpp" line="145"/>
         <source>rendered %1: contact %2%, indentation %3 mm, plane %4 mm from the CCA axis</source>
         <translation>%1 を描画しました: 接触 %2%、押し込み %3 mm、断面は総頸動脈の軸から %4 mm</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="73"/>
+        <location filename="../app/cli/simulate_command.cpp" line="79"/>
         <source>--out FILE is required</source>
         <translation>--out FILE が必要です</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="48"/>
+        <location filename="../app/cli/simulate_command.cpp" line="49"/>
         <source>sweep: the last pose x,y,z,rx,ry,rz (the first is --probe).</source>
         <translation>sweep: 最後の姿勢 x,y,z,rx,ry,rz（最初は --probe）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="27"/>
+        <location filename="../app/cli/simulate_command.cpp" line="28"/>
         <source>Virtual patients: write a cohort of subjects, or render B-mode frames.</source>
         <translation>仮想患者: 被験者のコホートを書き出すか、B モード画像を描画します。</translation>
     </message>
@@ -366,27 +381,23 @@
         <translation>cohort: 生理学的範囲から被験者を生成します。frame: B モード画像を 1 枚描画します。sweep: 経路に沿った画像の帯。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="35"/>
+        <location filename="../app/cli/simulate_command.cpp" line="36"/>
         <source>cohort|frame|sweep</source>
         <translation>cohort|frame|sweep</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="49"/>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
         <source>sweep: frames along the path (2-64).</source>
         <translation>sweep: 経路に沿った画像の枚数（2〜64）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="49"/>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
+        <location filename="../app/cli/simulate_command.cpp" line="51"/>
         <source>n</source>
         <translation>n</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="60"/>
-        <source>say what to simulate: cohort, frame or sweep</source>
-        <translation>シミュレーション対象を指定してください: cohort、frame、sweep のいずれか</translation>
-    </message>
-    <message>
-        <location filename="../app/cli/simulate_command.cpp" line="85"/>
+        <location filename="../app/cli/simulate_command.cpp" line="91"/>
         <source>wrote %1 subjects to %2</source>
         <translation>%1 人の被験者を %2 に書き出しました</translation>
     </message>

@@ -14,6 +14,7 @@
 #include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/bmode.hpp"
 #include "sonopilot/sim/cohort.hpp"
+#include "sonopilot/sim/rgbd.hpp"
 
 namespace sonopilot::cli {
 namespace {
@@ -47,6 +48,8 @@ public:
         parser.addOption(
             {"to", tr("sweep: the last pose x,y,z,rx,ry,rz (the first is --probe)."), tr("pose")});
         parser.addOption({"steps", tr("sweep: frames along the path (2-64)."), tr("n"), QStringLiteral("8")});
+        parser.addOption(
+            {"frames", tr("rgbd: frames to write at 30 frames/s (1-10000)."), tr("n"), QStringLiteral("30")});
     }
 
     ExitCode run(const QCommandLineParser& parser, const QStringList& args, Context& context) override {
@@ -56,8 +59,11 @@ public:
         if (args.size() == 1 && args.first() == QLatin1String("sweep")) {
             return renderSweep(parser, context);
         }
+        if (args.size() == 1 && args.first() == QLatin1String("rgbd")) {
+            return renderRgbd(parser, context);
+        }
         if (args.size() != 1 || args.first() != QLatin1String("cohort")) {
-            throw UsageError(tr("say what to simulate: cohort, frame or sweep").toStdString());
+            throw UsageError(tr("say what to simulate: cohort, frame, sweep or rgbd").toStdString());
         }
         bool ok = false;
         const int count = parser.value("count").toInt(&ok);
@@ -142,6 +148,22 @@ private:
                            .arg(frame.indentationMm, 0, 'f', 2)
                            .arg(frame.planeOffsetMm, 0, 'f', 2)
                     << "\n";
+        return ExitCode::Ok;
+    }
+
+    static ExitCode renderRgbd(const QCommandLineParser& parser, Context& context) {
+        if (!parser.isSet("subject") || !parser.isSet("out")) {
+            throw UsageError("rgbd needs --subject FILE and --out DIR");
+        }
+        const sim::Subject subject = sim::loadSubjects(parser.value("subject").toStdString()).front();
+        bool ok = false;
+        const int frames = parser.value("frames").toInt(&ok);
+        if (!ok || frames < 1 || frames > 10000) {
+            throw UsageError("--frames: '" + parser.value("frames").toStdString() + "' is not in [1, 10000]");
+        }
+        sim::RgbdScene scene(subject);
+        sim::writeTum(scene, frames, 30.0, parser.value("out").toStdString());
+        context.out << tr("wrote %1 RGB-D frames to %2").arg(frames).arg(parser.value("out")) << "\n";
         return ExitCode::Ok;
     }
 

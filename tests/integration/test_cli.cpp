@@ -359,6 +359,18 @@ private slots:
                  2);
     }
 
+    void simulateRgbdWritesTum() {
+        const auto subject = writeFile("rgbd-subject.json", R"({"id": "rgbd"})");
+        const QString out = home_.path() + "/rgbd";
+        const auto r = run({"simulate", "rgbd", "--subject", subject, "--frames", "2", "--out", out});
+        QVERIFY2(r.code == 0, qPrintable(r.err));
+        QVERIFY(QFile::exists(out + "/rgb.txt") && QFile::exists(out + "/depth.txt"));
+        QVERIFY(QFile::exists(out + "/rgb/0.000000.png") && QFile::exists(out + "/depth/0.033333.png"));
+        QFile truth(out + "/groundtruth.jsonl");
+        QVERIFY(truth.open(QIODevice::ReadOnly));
+        QCOMPARE(QString::fromUtf8(truth.readAll()).trimmed().split('\n').size(), 2);
+    }
+
     void japaneseTranslationIsUsed() {
         QProcessEnvironment ja;
         ja.insert("LANGUAGE", "ja");

@@ -99,6 +99,10 @@ double skinDepthMm(const Anatomy& a, const Eigen::Vector3d& p) {
     return a.neckRadiusMm - std::sqrt(dx * dx + dz * dz);
 }
 
+Eigen::Isometry3d neckMotionAt(const Subject& s, double tS) {
+    return neckMotion(s, Eigen::Vector3d(0.0, 0.0, -s.neckRadiusMm), tS);
+}
+
 ProbePose probeOverCca(const Subject& s, double lateralOffsetMm, double heightMm) {
     const double r = s.neckRadiusMm;
     const double x = s.ccaLateralMm + lateralOffsetMm;

@@ -3,7 +3,7 @@
 // the neck, towards the head; z anterior, out of the skin; mm). Structures are quadrics, so that along a beam
 // line every one of them is a quadratic in depth: cheap to evaluate for every pixel.
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "sonopilot/sim/probe.hpp"
 #include "sonopilot/sim/subject.hpp"
@@ -54,6 +54,10 @@ struct Anatomy {
 /// probe's indentation above the CCA (it compresses the IJV far more than the artery, see
 /// docs/virtual-patient.md).
 [[nodiscard]] Anatomy anatomyAt(const Subject& s, double tS, double indentationMm);
+
+/// The neck's rigid motion at time t in the patient frame: breathing and the subject's motion events (the
+/// same motion the B-mode and the RGB-D scene show).
+[[nodiscard]] Eigen::Isometry3d neckMotionAt(const Subject& s, double tS);
 
 /// IJV diameter (along the compression) and CCA diameter under indentation: the soft-tissue model's vessel
 /// part.
