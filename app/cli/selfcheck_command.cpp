@@ -6,6 +6,7 @@
 #include "sonopilot/core/errors.hpp"
 #include "sonopilot/core/log.hpp"
 #include "sonopilot/devices/self_check.hpp"
+#include "sonopilot/sim/ultrasound_source.hpp"
 
 namespace sonopilot::cli {
 namespace {
@@ -28,7 +29,11 @@ public:
         if (!args.isEmpty()) {
             throw UsageError(tr("unexpected argument '%1'").arg(args.first()).toStdString());
         }
-        const auto statuses = devices::selfCheck(context.config);
+        // The hardware backends, and the virtual patient: the default "hardware", a backend like the others.
+        auto statuses = devices::selfCheck(context.config);
+        auto sim = sim::SimUltrasoundSource::probe(context.config.getString("devices.ultrasound.subject"));
+        sim.selected = context.config.getString("devices.ultrasound.source") == sim.backend;
+        statuses.insert(statuses.begin(), std::move(sim));
         bool allSelectedReady = true;
         for (const auto& s : statuses) {
             const auto state = devices::stateName(s.state);

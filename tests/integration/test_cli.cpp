@@ -133,6 +133,10 @@ private slots:
         QTest::newRow("simulate unwritable")
             << QStringList{"simulate", "cohort", "--out", "/nonexistent/dir/c.json"} << 1 << ""
             << "cannot write";
+        QTest::newRow("selfcheck bad subject")
+            << QStringList{"selfcheck", "--set", "devices.ultrasound.subject=/nonexistent.json"} << 0
+            << "unavailable"
+            << "";
         QTest::newRow("selfcheck required but not ready")
             << QStringList{"selfcheck", "--require-ready"} << 1 << "unavailable"
             << "not ready";
@@ -208,13 +212,18 @@ private slots:
         const auto r = run({"selfcheck", "--json"});
         QCOMPARE(r.code, 0);
         const auto lines = r.out.trimmed().split('\n');
-        QCOMPARE(lines.size(), 3);
+        QCOMPARE(lines.size(), 4);
         for (const auto& line : lines) {
             const auto j = nlohmann::json::parse(line.toStdString());
             for (const char* key : {"role", "backend", "selected", "state", "detail"}) {
                 QVERIFY2(j.contains(key), key);
             }
         }
+        // The virtual patient is the default B-mode source, and it is ready.
+        const auto first = nlohmann::json::parse(lines[0].toStdString());
+        QCOMPARE(first["backend"].get<std::string>(), std::string("sim"));
+        QVERIFY(first["selected"].get<bool>());
+        QCOMPARE(first["state"].get<std::string>(), std::string("ready"));
         // The job ran as a session: its log is JSON Lines under $XDG_STATE_HOME/sonopilot.
         QFile log(home_.path() + "/state/sonopilot/sonopilot.log");
         QVERIFY(log.open(QIODevice::ReadOnly));

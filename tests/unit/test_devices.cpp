@@ -203,6 +203,7 @@ private slots:
         QTemporaryDir dir;
         QVERIFY(cv::imwrite(dir.path().toStdString() + "/x.png", cv::Mat(8, 8, CV_8UC1, cv::Scalar(1))));
         config::Config config;
+        config.set("devices.ultrasound.source=folder");
         config.set("devices.ultrasound.folder=" + dir.path().toStdString());
         config.set("devices.robot.can_interface=sonopilot-no0");
         const auto statuses = selfCheck(config);
@@ -210,7 +211,7 @@ private slots:
         QStringList roles;
         for (const auto& s : statuses) {
             roles << QString::fromStdString(s.role);
-            QVERIFY(s.selected);  // each role has one backend so far, and the defaults select it
+            QVERIFY(s.selected);  // the configuration selects the folder, the bus and the joystick
             QVERIFY(!s.detail.empty());
         }
         QCOMPARE(roles, QStringList({"ultrasound", "robot", "joystick"}));

@@ -9,6 +9,7 @@
 #include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/bmode.hpp"
 #include "sonopilot/sim/cohort.hpp"
+#include "sonopilot/sim/ultrasound_source.hpp"
 #include "sonopilot/ultrasound/analyzer.hpp"
 
 using namespace sonopilot;
@@ -92,7 +93,8 @@ private slots:
                                                                 4.0 * offset * offset));
             const int row = static_cast<int>((s.ccaDepthMm + 0.5 + rL) / dz);
             const double echo = bandMean(f, row - 4, row + 4);
-            qInfo("plane %.1f mm off axis: far-wall LI echo %.3f", offset, echo);
+            qInfo("probe %.1f mm along the skin, plane %.2f mm off the axis: far-wall LI echo %.3f", offset,
+                  f.planeOffsetMm, echo);
             QVERIFY2(echo < previous, qPrintable(QString("not fading at %1 mm").arg(offset)));
             previous = echo;
         }
@@ -174,6 +176,37 @@ private slots:
         qInfo("CCA found on %d of 30 subjects, diameter within 1 mm on %d", found, measured);
         QVERIFY(found >= 27);
         QVERIFY(measured >= 21);
+    }
+
+    void theVirtualPatientIsASourceLikeAnyOther() {
+        SimUltrasoundSource source(Subject{}, 20.0);
+        devices::UltrasoundSource& asDevice = source;  // what the engine holds
+        QCOMPARE(asDevice.backend(), std::string_view("sim"));
+        QVERIFY(asDevice.spacingMm().has_value());
+        const auto a = asDevice.next();
+        const auto b = asDevice.next();
+        QCOMPARE(a.status, devices::ReadStatus::Ok);
+        QCOMPARE(a.frame.grey.type(), CV_8UC1);
+        QCOMPARE(b.frame.index, 1U);
+        QCOMPARE(b.frame.tS, 0.05);
+        QVERIFY(cv::norm(a.frame.grey, b.frame.grey, cv::NORM_L1) > 0.0);  // frames own their pixels
+        QVERIFY(source.lastFrame().planeOffsetMm < 0.05);
+        source.setProbePose(probeOverCca(Subject{}, 2.0, 0.0));
+        (void)asDevice.next();
+        // 2 mm more lateral, normal to the curved skin, turns the plane about the neck's axis by the
+        // difference of the two positions' angles: it passes the CCA (R - depth from the axis) at (R - depth)
+        // sin(that angle).
+        const Subject d;
+        const double turn =
+            std::asin((d.ccaLateralMm + 2.0) / d.neckRadiusMm) - std::asin(d.ccaLateralMm / d.neckRadiusMm);
+        const double expected = (d.neckRadiusMm - d.ccaDepthMm) * std::sin(turn);
+        QVERIFY2(std::abs(source.lastFrame().planeOffsetMm - expected) < 0.1,
+                 qPrintable(QString::number(source.lastFrame().planeOffsetMm)));
+        const auto ok = SimUltrasoundSource::probe("");
+        QCOMPARE(ok.state, devices::DeviceState::Ready);
+        const auto bad = SimUltrasoundSource::probe("/nonexistent/subject.json");
+        QCOMPARE(bad.state, devices::DeviceState::Unavailable);
+        QVERIFY(bad.detail.find("/nonexistent/subject.json") != std::string::npos);
     }
 
     void theDetectorFindsTheVirtualCca() {

@@ -54,12 +54,18 @@ const Schema& Schema::builtin() {
                .min = 1,
                .max = 100,
                .description = "Rotated session log files kept (sonopilot.log.1 ... .N)."});
-        s.add(
-            {.key = "devices.ultrasound.source",
-             .type = T::Choice,
-             .defaultValue = "folder",
-             .choices = {"folder"},
-             .description = "B-mode frame source. folder: replay the images of devices.ultrasound.folder."});
+        s.add({.key = "devices.ultrasound.source",
+               .type = T::Choice,
+               .defaultValue = "sim",
+               .choices = {"sim", "folder"},
+               .description =
+                   "B-mode frame source. sim: the virtual patient of devices.ultrasound.subject; folder: "
+                   "replay the images of devices.ultrasound.folder."});
+        s.add({.key = "devices.ultrasound.subject",
+               .type = T::String,
+               .defaultValue = "",
+               .description = "Subject or cohort file of the virtual patient (its first subject); empty: the "
+                              "built-in default subject."});
         s.add({.key = "devices.ultrasound.folder",
                .type = T::String,
                .defaultValue = "",

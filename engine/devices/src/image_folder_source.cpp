@@ -76,8 +76,8 @@ cv::Mat toGrey8(const cv::Mat& image) {
     return grey;
 }
 
-ImageFolderSource::ImageFolderSource(const std::filesystem::path& folder, bool loop)
-    : files_(listImages(folder)), loop_(loop) {}
+ImageFolderSource::ImageFolderSource(const std::filesystem::path& folder, bool loop, double fps)
+    : files_(listImages(folder)), loop_(loop), fps_(fps > 0.0 ? fps : 20.0) {}
 
 ReadResult ImageFolderSource::next() {
     if (cursor_ >= files_.size()) {
@@ -90,6 +90,7 @@ ReadResult ImageFolderSource::next() {
     ReadResult result;
     result.frame.origin = path.string();
     result.frame.index = emitted_++;
+    result.frame.tS = static_cast<double>(result.frame.index) / fps_;
     const cv::Mat decoded = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
     if (decoded.empty()) {
         result.status = ReadStatus::Corrupt;

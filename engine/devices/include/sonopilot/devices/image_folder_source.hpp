@@ -4,40 +4,26 @@
 // 8-bit grey whatever the file holds (colour captures, 16-bit exports); a corrupt file is reported and
 // skipped, and the stream goes on.
 
-#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include <opencv2/core/mat.hpp>
-
 #include "sonopilot/devices/device_status.hpp"
+#include "sonopilot/devices/ultrasound_source.hpp"
 
 namespace sonopilot::devices {
-
-struct UltrasoundFrame {
-    cv::Mat grey;             ///< CV_8UC1, the whole capture as the frame grabber delivers it
-    std::uint64_t index = 0;  ///< position in the stream, counting from 0 and across loops
-    std::string origin;       ///< where it came from (the file path)
-};
-
-enum class ReadStatus { Ok, EndOfStream, Corrupt };
-
-struct ReadResult {
-    ReadStatus status = ReadStatus::EndOfStream;
-    UltrasoundFrame frame;
-    std::string error;  ///< for Corrupt: which file and why
-};
 
 /// Decodes any image OpenCV reads into 8-bit grey. Returns an empty Mat for an image it cannot convert.
 [[nodiscard]] cv::Mat toGrey8(const cv::Mat& image);
 
-class ImageFolderSource {
+class ImageFolderSource final : public UltrasoundSource {
 public:
-    /// Throws DeviceError when the folder is missing or holds no image files.
-    ImageFolderSource(const std::filesystem::path& folder, bool loop);
+    /// Throws DeviceError when the folder is missing or holds no image files. `fps` stamps the frames' times.
+    ImageFolderSource(const std::filesystem::path& folder, bool loop, double fps = 20.0);
 
-    [[nodiscard]] ReadResult next();
+    [[nodiscard]] std::string_view backend() const override { return "folder"; }
+    [[nodiscard]] ReadResult next() override;
+    [[nodiscard]] std::optional<double> spacingMm() const override { return std::nullopt; }
     [[nodiscard]] std::size_t size() const noexcept { return files_.size(); }
     [[nodiscard]] const std::vector<std::filesystem::path>& files() const noexcept { return files_; }
 
@@ -47,6 +33,7 @@ public:
 private:
     std::vector<std::filesystem::path> files_;
     bool loop_;
+    double fps_;
     std::size_t cursor_ = 0;
     std::uint64_t emitted_ = 0;
 };

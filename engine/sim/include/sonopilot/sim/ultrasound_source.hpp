@@ -1,0 +1,39 @@
+#pragma once
+// The virtual patient as a B-mode source: the same interface as a frame grabber or a replay folder, so the
+// engine cannot tell it from hardware except by its name ("sim"). Frames come at `fps` of simulated time,
+// rendered at the probe pose last set (by the robot plant, or a test); until one is set, the probe rests on
+// the skin over the CCA. Not thread-safe: the runtime's acquisition stage owns it.
+
+#include <string>
+
+#include "sonopilot/devices/device_status.hpp"
+#include "sonopilot/devices/ultrasound_source.hpp"
+#include "sonopilot/sim/anatomy.hpp"
+#include "sonopilot/sim/bmode.hpp"
+
+namespace sonopilot::sim {
+
+class SimUltrasoundSource final : public devices::UltrasoundSource {
+public:
+    explicit SimUltrasoundSource(Subject subject, double fps = 20.0, ProbeSpec spec = {});
+
+    void setProbePose(const ProbePose& pose) { pose_ = pose; }
+    [[nodiscard]] std::string_view backend() const override { return "sim"; }
+    [[nodiscard]] devices::ReadResult next() override;
+    [[nodiscard]] std::optional<double> spacingMm() const override { return renderer_.spec().pixelMm(); }
+    /// The last rendered frame with its ground truth (plane offset, indentation, contact).
+    [[nodiscard]] const RenderedFrame& lastFrame() const noexcept { return last_; }
+
+    /// The status the self-check reports for the subject file in config ("" is the built-in default subject).
+    [[nodiscard]] static devices::DeviceStatus probe(const std::string& subjectPath);
+
+private:
+    Subject subject_;
+    double fps_;
+    BModeRenderer renderer_;
+    ProbePose pose_;
+    RenderedFrame last_;
+    std::uint64_t index_ = 0;
+};
+
+}  // namespace sonopilot::sim

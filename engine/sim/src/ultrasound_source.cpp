@@ -1,0 +1,42 @@
+#include "sonopilot/sim/ultrasound_source.hpp"
+
+#include "sonopilot/core/errors.hpp"
+
+namespace sonopilot::sim {
+
+SimUltrasoundSource::SimUltrasoundSource(Subject subject, double fps, ProbeSpec spec)
+    : subject_(std::move(subject)),
+      fps_(fps > 0.0 ? fps : 20.0),
+      renderer_(spec),
+      pose_(probeOverCca(subject_, 0.0, 0.0)) {}
+
+devices::ReadResult SimUltrasoundSource::next() {
+    devices::ReadResult r;
+    r.frame.index = index_++;
+    r.frame.tS = static_cast<double>(r.frame.index) / fps_;
+    r.frame.origin = "sim:" + subject_.id;
+    const auto& f = renderer_.render(subject_, pose_, r.frame.tS);
+    last_.contactFraction = f.contactFraction;
+    last_.indentationMm = f.indentationMm;
+    last_.planeOffsetMm = f.planeOffsetMm;
+    last_.imageArea = f.imageArea;
+    r.frame.grey = f.grey.clone();  // the frame leaves the source; the renderer reuses its buffer
+    r.status = devices::ReadStatus::Ok;
+    return r;
+}
+
+devices::DeviceStatus SimUltrasoundSource::probe(const std::string& subjectPath) {
+    devices::DeviceStatus status{.role = "ultrasound", .backend = "sim"};
+    try {
+        const Subject s = subjectPath.empty() ? Subject{} : loadSubjects(subjectPath).front();
+        status.state = devices::DeviceState::Ready;
+        status.detail =
+            "virtual patient '" + s.id + "'" + (subjectPath.empty() ? " (built-in)" : " from " + subjectPath);
+    } catch (const std::exception& e) {
+        status.state = devices::DeviceState::Unavailable;
+        status.detail = e.what();
+    }
+    return status;
+}
+
+}  // namespace sonopilot::sim
