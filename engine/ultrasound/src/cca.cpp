@@ -398,7 +398,6 @@ void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws
         }
     }
     // One band per group: in each column the group's longest run.
-    ws.bandRoots.clear();
     ws.bandOfRoot.assign(total, -1);
     std::size_t bandsUsed = 0;
     for (int i = 0; i < n; ++i) {
@@ -407,7 +406,6 @@ void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws
             const int root = findRoot(ws.parent, ia);
             int& bandIndex = ws.bandOfRoot[static_cast<std::size_t>(root)];
             if (bandIndex < 0) {
-                ws.bandRoots.push_back(root);
                 bandIndex = static_cast<int>(bandsUsed++);
                 if (ws.bands.size() < bandsUsed) {
                     ws.bands.emplace_back();

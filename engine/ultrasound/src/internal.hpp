@@ -63,7 +63,6 @@ struct CcaWorkspace {
         std::vector<int> y1;
     };
     std::vector<Band> bands;
-    std::vector<int> bandRoots;      ///< union-find root of each band
     std::vector<int> bandOfRoot;     ///< band index of each union-find root, -1 for none yet
     std::vector<int> candidateBand;  ///< band index of each candidate
     Band grown;
