@@ -4,6 +4,7 @@
 add_subdirectory(core)
 add_subdirectory(devices)
 add_subdirectory(ultrasound)
+add_subdirectory(motion)
 add_subdirectory(sim)
 
 get_property(_engine_libs GLOBAL PROPERTY SONOPILOT_ENGINE_LIBRARIES)

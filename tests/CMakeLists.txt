@@ -8,6 +8,7 @@ function(sonopilot_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE Qt6::Test ${ARG_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     SONOPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SONOPILOT_SHARED_DATA="${SONOPILOT_SHARED_DATA}")
   sonopilot_target_defaults(${name})
@@ -46,3 +47,6 @@ sonopilot_test(test_sim_bmode SOURCES unit/test_sim_bmode.cpp
 sonopilot_test(test_sim_tissue SOURCES unit/test_sim_tissue.cpp LIBS Sonopilot::Sim LABELS unit engine)
 sonopilot_test(test_sim_rgbd SOURCES unit/test_sim_rgbd.cpp
   LIBS Sonopilot::Sim opencv_imgcodecs nlohmann_json::nlohmann_json LABELS unit engine)
+sonopilot_test(test_motion_kinematics SOURCES unit/test_motion_kinematics.cpp LIBS Sonopilot::Motion LABELS unit engine)
+sonopilot_test(test_motion_limiter SOURCES unit/test_motion_limiter.cpp LIBS Sonopilot::Motion LABELS unit engine)
+target_compile_options(test_motion_limiter PRIVATE $<$<CONFIG:Debug>:-O2>)  # as the motion library, for Eigen

@@ -26,6 +26,106 @@ bool isRoiText(std::string_view text) {
     return inNumber && numbers == 4;
 }
 
+// "x,y,z,rx,ry,rz": six numbers separated by commas.
+bool isSixNumbers(std::string_view text) {
+    int fields = 1;
+    bool digit = false;
+    for (const char c : text) {
+        if (c == ',') {
+            if (!digit) {
+                return false;
+            }
+            ++fields;
+            digit = false;
+        } else if ((c >= '0' && c <= '9')) {
+            digit = true;
+        } else if (c != '.' && c != '-' && c != '+' && c != 'e' && c != 'E') {
+            return false;
+        }
+    }
+    return digit && fields == 6;
+}
+
+KeySpec number(std::string key, double value, double lo, double hi, std::string description) {
+    return {.key = std::move(key),
+            .type = ValueType::Number,
+            .defaultValue = value,
+            .min = lo,
+            .max = hi,
+            .description = std::move(description)};
+}
+
+void addMotionKeys(Schema& s) {
+    s.add({.key = "motion.mechanism",
+           .type = ValueType::Choice,
+           .defaultValue = "ups",
+           .choices = {"ups", "rus"},
+           .description =
+               "Parallel mechanism of the probe holder. ups: 6-UPS (Stewart-Gough, linear legs); rus: "
+               "6-RUS (rotary cranks and rods)."});
+    s.add(number("motion.base_radius_mm", 90.0, 10.0, 500.0, "Radius of the base anchors' circle."));
+    s.add(number(
+        "motion.platform_radius_mm", 45.0, 10.0, 500.0,
+        "Radius of the platform anchors' circle (also the length that scales rotation in the condition "
+        "number)."));
+    s.add(number("motion.base_pair_half_deg", 20.0, 1.0, 55.0, "Base anchors at 120k +/- this angle."));
+    s.add(number("motion.platform_pair_half_deg", 15.0, 1.0, 55.0,
+                 "Platform anchors at 60 + 120k +/- this angle."));
+    s.add(number("motion.home_height_mm", 150.0, 10.0, 1000.0,
+                 "Platform centre below the base centre at home."));
+    s.add({.key = "motion.ups.min_length_mm",
+           .type = ValueType::Number,
+           .defaultValue = nullptr,
+           .min = 1.0,
+           .max = 2000.0,
+           .nullable = true,
+           .description = "Shortest 6-UPS leg; null: the home length minus 55 mm."});
+    s.add({.key = "motion.ups.max_length_mm",
+           .type = ValueType::Number,
+           .defaultValue = nullptr,
+           .min = 1.0,
+           .max = 2000.0,
+           .nullable = true,
+           .description = "Longest 6-UPS leg; null: the home length plus 55 mm."});
+    s.add(number("motion.rus.crank_mm", 60.0, 1.0, 500.0, "6-RUS crank length."));
+    s.add(number("motion.rus.rod_mm", 160.0, 1.0, 1000.0, "6-RUS rod length."));
+    s.add(number("motion.rus.min_deg", -110.0, -180.0, 180.0,
+                 "6-RUS crank angle range, lower end (0: radial)."));
+    s.add(number("motion.rus.max_deg", 40.0, -180.0, 180.0, "6-RUS crank angle range, upper end."));
+    s.add({.key = "motion.tool",
+           .type = ValueType::String,
+           .defaultValue = "0,0,-60,180,0,0",
+           .accepts = isSixNumbers,
+           .acceptsHelp = "x,y,z,rx,ry,rz in mm and degrees",
+           .description =
+               "The tool transform T_platform_probe: the probe tip in the platform frame, rotation "
+               "Rx Ry Rz."});
+    s.add(number("motion.max_condition", 60.0, 2.0, 1e6,
+                 "Singularity limit: the largest Jacobian condition number a setpoint may have."));
+}
+
+void addSafetyKeys(Schema& s) {
+    // The upper bounds here only keep values sane; the ceilings in engine/motion/limits.hpp are checked when
+    // the limiter is built and name the key.
+    s.add(number("safety.workspace_mm", 25.0, 0.1, 1000.0,
+                 "Workspace box half-size about the home probe position, "
+                 "each base axis."));
+    s.add(number("safety.cone_deg", 20.0, 0.1, 180.0,
+                 "Largest probe rotation away from the home orientation."));
+    s.add(number("safety.speed_mm_s", 50.0, 0.01, 1e6, "Probe tip speed limit."));
+    s.add(number("safety.accel_mm_s2", 500.0, 0.01, 1e9, "Probe tip acceleration limit."));
+    s.add(number("safety.jerk_mm_s3", 20000.0, 0.01, 1e12, "Probe tip jerk limit."));
+    s.add(number("safety.angular_speed_deg_s", 30.0, 0.01, 1e6, "Probe rotation speed limit."));
+    s.add(number("safety.angular_accel_deg_s2", 300.0, 0.01, 1e9, "Probe angular acceleration limit."));
+    s.add(number("safety.angular_jerk_deg_s3", 12000.0, 0.01, 1e12, "Probe angular jerk limit."));
+    s.add(number("safety.max_indentation_mm", 10.0, 0.01, 1000.0,
+                 "Deepest probe position below first skin contact."));
+    s.add(number("safety.max_force_n", 12.0, 0.01, 1000.0,
+                 "Contact force above which only motion out of the skin is allowed."));
+    s.add(number("safety.max_cycle_gap_ms", 20.0, 0.1, 10000.0,
+                 "Longest time between two commands; longer means a stale clock and no motion."));
+}
+
 }  // namespace
 
 const Schema& Schema::builtin() {
@@ -95,6 +195,8 @@ const Schema& Schema::builtin() {
                .min = 0,
                .max = 15,
                .description = "Which connected joystick to use, in SDL's enumeration order."});
+        addMotionKeys(s);
+        addSafetyKeys(s);
         s.add({.key = "ultrasound.roi",
                .type = T::String,
                .defaultValue = "auto",
