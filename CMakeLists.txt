@@ -18,6 +18,8 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(SDL2 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SocketCan REQUIRED IMPORTED_TARGET libsocketcan)
 
 if(SONOPILOT_BUILD_TESTS)
   enable_testing()

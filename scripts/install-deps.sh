@@ -10,7 +10,7 @@ packages=(
   # Qt 6.4: core, widgets, OpenGL widgets, linguist tools for the translations
   qt6-base-dev qt6-base-dev-tools qt6-tools-dev qt6-tools-dev-tools qt6-l10n-tools libqt6opengl6-dev
   # engine libraries
-  nlohmann-json3-dev libopencv-dev libeigen3-dev libsdl2-dev
+  nlohmann-json3-dev libopencv-dev libeigen3-dev libsdl2-dev libsocketcan-dev
   # tests and benchmarks without a screen
   xvfb xauth libgl1-mesa-dri
 )

@@ -177,13 +177,58 @@ const Schema& Schema::builtin() {
                .description = "Restart the folder replay from the first frame after the last."});
         s.add({.key = "devices.robot.backend",
                .type = T::Choice,
-               .defaultValue = "socketcan",
-               .choices = {"socketcan"},
-               .description = "Robot drive bus. socketcan: CANopen drives on a raw SocketCAN interface."});
+               .defaultValue = "sim",
+               .choices = {"sim", "canopen-sim", "socketcan"},
+               .description =
+                   "Robot drives. sim: the virtual patient's robot plant; canopen-sim: the same plant "
+                   "behind the whole CANopen path (master, frames over a socket pair, six simulated CiA "
+                   "402 drives); socketcan: CANopen drives on the SocketCAN interface "
+                   "devices.robot.can_interface."});
         s.add({.key = "devices.robot.can_interface",
                .type = T::String,
                .defaultValue = "can0",
                .description = "SocketCAN network interface of the drives."});
+        s.add({.key = "devices.robot.first_node",
+               .type = T::Integer,
+               .defaultValue = 1,
+               .min = 1,
+               .max = 122,
+               .description =
+                   "CANopen node-id of the first drive; the six drives are this and the five after."});
+        s.add({.key = "devices.robot.counts_per_unit",
+               .type = T::Number,
+               .defaultValue = 10000.0,
+               .min = 1.0,
+               .max = 1e9,
+               .description = "Encoder counts per mm of a 6-UPS leg or per rad of a 6-RUS crank."});
+        s.add({.key = "devices.robot.drive_heartbeat_ms",
+               .type = T::Integer,
+               .defaultValue = 20,
+               .min = 1,
+               .max = 1000,
+               .description = "Heartbeat period the master sets in each drive (0x1017)."});
+        s.add({.key = "devices.robot.heartbeat_timeout_ms",
+               .type = T::Integer,
+               .defaultValue = 100,
+               .min = 2,
+               .max = 200,
+               .description =
+                   "Master's heartbeat consumer time per drive: a drive silent this long is lost and "
+                   "all axes quick-stop. Armed at enable, so a drive that never speaks blocks enabling."});
+        s.add({.key = "devices.robot.sdo_timeout_ms",
+               .type = T::Integer,
+               .defaultValue = 50,
+               .min = 1,
+               .max = 10000,
+               .description = "Time an SDO request waits for its reply."});
+        s.add({.key = "devices.robot.bus_off_restart_ms",
+               .type = T::Integer,
+               .defaultValue = 0,
+               .min = 0,
+               .max = 600000,
+               .description =
+                   "Restart the CAN controller this long after bus-off (logged); 0: only the operator "
+                   "restarts it. Either way the robot stays disabled until enabled again."});
         s.add({.key = "devices.joystick.backend",
                .type = T::Choice,
                .defaultValue = "sdl",

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstring>
 
+#include <libsocketcan.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
@@ -58,17 +59,34 @@ SocketCanTransport SocketCanTransport::open(const std::string& interfaceName) {
     if (::setsockopt(fd.get(), SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &errorMask, sizeof(errorMask)) != 0) {
         throw DeviceError(interfaceName + ": cannot enable CAN error frames: " + osError(errno));
     }
+    // The kernel counts what it drops from the receive queue; recvmsg() reports the count.
+    const int one = 1;
+    if (::setsockopt(fd.get(), SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof(one)) != 0) {
+        throw DeviceError(interfaceName + ": cannot enable receive-overflow counting: " + osError(errno));
+    }
     sockaddr_can address{};
     address.can_family = AF_CAN;
     address.can_ifindex = static_cast<int>(index);
     if (::bind(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0) {  // NOLINT
         throw DeviceError(interfaceName + ": cannot bind the CAN socket: " + osError(errno));
     }
-    return {std::move(fd), interfaceName};
+    return {std::move(fd), interfaceName,
+            [interfaceName] { return ::can_do_restart(interfaceName.c_str()) == 0; }};
 }
 
-SocketCanTransport::SocketCanTransport(UniqueFd fd, std::string name) noexcept
-    : fd_(std::move(fd)), name_(std::move(name)) {}
+SocketCanTransport::SocketCanTransport(UniqueFd fd, std::string name,
+                                       std::function<bool()> restarter) noexcept
+    : fd_(std::move(fd)), name_(std::move(name)), restarter_(std::move(restarter)) {}
+
+bool SocketCanTransport::restart() {
+    return restarter_ && restarter_();
+}
+
+std::uint32_t SocketCanTransport::takeKernelDrops() noexcept {
+    const std::uint32_t n = kernelDropsSeen_ - kernelDropsTaken_;
+    kernelDropsTaken_ = kernelDropsSeen_;
+    return n;
+}
 
 CanIoStatus SocketCanTransport::send(const can_frame& frame) noexcept {
     const ssize_t n = ::send(fd_.get(), &frame, sizeof(frame), MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -92,7 +110,19 @@ CanIoStatus SocketCanTransport::receive(can_frame& frame, std::chrono::milliseco
     }
     // One byte more than a frame, so that an oversized message shows up as malformed rather than truncated.
     std::array<unsigned char, sizeof(can_frame) + 1> buffer{};
-    const ssize_t n = ::recv(fd_.get(), buffer.data(), buffer.size(), MSG_DONTWAIT);
+    iovec io{.iov_base = buffer.data(), .iov_len = buffer.size()};
+    alignas(cmsghdr) std::array<unsigned char, CMSG_SPACE(sizeof(std::uint32_t))> control{};
+    msghdr message{};
+    message.msg_iov = &io;
+    message.msg_iovlen = 1;
+    message.msg_control = control.data();
+    message.msg_controllen = control.size();
+    const ssize_t n = ::recvmsg(fd_.get(), &message, MSG_DONTWAIT);
+    for (cmsghdr* c = CMSG_FIRSTHDR(&message); n > 0 && c != nullptr; c = CMSG_NXTHDR(&message, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
+            std::memcpy(&kernelDropsSeen_, CMSG_DATA(c), sizeof(kernelDropsSeen_));
+        }
+    }
     if (n == 0) {
         return CanIoStatus::Closed;
     }

@@ -6,6 +6,8 @@
 // socket does) and on machines whose kernel has no CAN family.
 
 #include <chrono>
+#include <cstdint>
+#include <functional>
 #include <string>
 
 #include <linux/can.h>
@@ -48,12 +50,18 @@ public:
     /// missing one).
     [[nodiscard]] static SocketCanTransport open(const std::string& interfaceName);
 
-    /// Takes over an open descriptor that carries one can_frame per message.
-    SocketCanTransport(UniqueFd fd, std::string name) noexcept;
+    /// Takes over an open descriptor that carries one can_frame per message. `restarter` is what restart()
+    /// does (none: restart() fails).
+    SocketCanTransport(UniqueFd fd, std::string name, std::function<bool()> restarter = {}) noexcept;
 
     [[nodiscard]] CanIoStatus send(const can_frame& frame) noexcept;
     [[nodiscard]] CanIoStatus receive(can_frame& frame, std::chrono::milliseconds timeout) noexcept;
     [[nodiscard]] const std::string& name() const noexcept { return name_; }
+    /// Restarts a bus-off controller: libsocketcan's can_do_restart for a named interface (needs
+    /// CAP_NET_ADMIN), the given restarter for a descriptor. Returns false when it could not.
+    [[nodiscard]] bool restart();
+    /// Frames the kernel dropped from this socket's receive queue since the last call (SO_RXQ_OVFL).
+    [[nodiscard]] std::uint32_t takeKernelDrops() noexcept;
 
     /// The status the self-check reports: opens the interface and closes it again.
     [[nodiscard]] static DeviceStatus probe(const std::string& interfaceName);
@@ -61,6 +69,9 @@ public:
 private:
     UniqueFd fd_;
     std::string name_;
+    std::function<bool()> restarter_;
+    std::uint32_t kernelDropsSeen_ = 0;  ///< the kernel's running count, as last read
+    std::uint32_t kernelDropsTaken_ = 0;
 };
 
 }  // namespace sonopilot::devices
