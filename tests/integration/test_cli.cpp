@@ -212,7 +212,7 @@ private slots:
         const auto r = run({"selfcheck", "--json"});
         QCOMPARE(r.code, 0);
         const auto lines = r.out.trimmed().split('\n');
-        QCOMPARE(lines.size(), 4);
+        QCOMPARE(lines.size(), 5);
         for (const auto& line : lines) {
             const auto j = nlohmann::json::parse(line.toStdString());
             for (const char* key : {"role", "backend", "selected", "state", "detail"}) {
@@ -224,6 +224,11 @@ private slots:
         QCOMPARE(first["backend"].get<std::string>(), std::string("sim"));
         QVERIFY(first["selected"].get<bool>());
         QCOMPARE(first["state"].get<std::string>(), std::string("ready"));
+        // So are the simulated CANopen drives, the default robot.
+        const auto robot = nlohmann::json::parse(lines[2].toStdString());
+        QCOMPARE(robot["backend"].get<std::string>(), std::string("canopen-sim"));
+        QVERIFY(robot["selected"].get<bool>());
+        QCOMPARE(robot["state"].get<std::string>(), std::string("ready"));
         // The job ran as a session: its log is JSON Lines under $XDG_STATE_HOME/sonopilot.
         QFile log(home_.path() + "/state/sonopilot/sonopilot.log");
         QVERIFY(log.open(QIODevice::ReadOnly));

@@ -5,13 +5,11 @@
 #include <memory>
 
 #include <sys/socket.h>
-#include <unistd.h>
 #include <QtTest>
 
 #include <linux/can/error.h>
 
-#include "sonopilot/devices/canopen_master.hpp"
-#include "sonopilot/devices/cia402_simulator.hpp"
+#include "sonopilot/devices/simulated_can_bus.hpp"
 
 using namespace sonopilot::devices;
 using namespace sonopilot::devices::canopen;
@@ -21,37 +19,16 @@ namespace {
 constexpr double kCycle = 0.005;
 
 struct Bench {
-    std::unique_ptr<Cia402Simulator> sim;
-    std::unique_ptr<CanOpenMaster> master;
-    UniqueFd rawToMaster;  // a second handle on the drives' end, for writing raw bytes
+    SimulatedCanBus bus;
+    Cia402Simulator* sim;
+    CanOpenMaster* master;
     double t = 0.0;
     JointArray setpoints{};
 
-    explicit Bench(CanOpenSettings settings = {}) {
-        int fds[2];
-        if (::socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, fds) != 0) {
-            qFatal("socketpair failed");
-        }
-        rawToMaster = UniqueFd(::dup(fds[1]));
-        sim = std::make_unique<Cia402Simulator>(SocketCanTransport(UniqueFd(fds[1]), "drives"),
-                                                settings.firstNode, DriveModel{});
-        Cia402Simulator* drives = sim.get();
-        master = std::make_unique<CanOpenMaster>(SocketCanTransport(UniqueFd(fds[0]), "sim0",
-                                                                    [drives] {
-                                                                        drives->restoreBus();
-                                                                        return true;
-                                                                    }),
-                                                 settings);
-    }
+    explicit Bench(CanOpenSettings settings = {})
+        : bus(SimulatedCanBus::make(settings)), sim(bus.drives.get()), master(bus.master.get()) {}
 
-    // One control cycle: the master reads, then writes; the drives answer before the next cycle.
-    RobotFeedback cycle() {
-        t += kCycle;
-        const RobotFeedback fb = master->read(t);
-        (void)master->write(fb.state == RobotState::Enabled ? setpoints : fb.joints, t);
-        sim->pump(t);
-        return fb;
-    }
+    RobotFeedback cycle() { return bus.cycle(t += kCycle, setpoints); }
 
     bool enable(double withinS = 1.0) {
         sim->pump(t);  // the drives boot
@@ -305,7 +282,7 @@ private slots:
         QVERIFY(b.enable());
         const RobotCounters before = b.master->counters();
         const auto sendRaw = [&](const void* data, std::size_t size) {
-            QCOMPARE(::send(b.rawToMaster.get(), data, size, 0), static_cast<ssize_t>(size));
+            QCOMPARE(::send(b.bus.drivesEnd.get(), data, size, 0), static_cast<ssize_t>(size));
         };
         can_frame shortTpdo = frame(kTpdo1Base + 1, {0x27, 0x02, 0x00});  // TPDO with 3 bytes
         can_frame unknown = frame(0x3FF, {1, 2});                         // nobody's COB-ID

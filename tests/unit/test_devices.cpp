@@ -205,19 +205,23 @@ private slots:
         config::Config config;
         config.set("devices.ultrasound.source=folder");
         config.set("devices.ultrasound.folder=" + dir.path().toStdString());
+        config.set("devices.robot.backend=socketcan");
         config.set("devices.robot.can_interface=sonopilot-no0");
         const auto statuses = selfCheck(config);
-        QCOMPARE(statuses.size(), 3U);
+        QCOMPARE(statuses.size(), 4U);
         QStringList roles;
         for (const auto& s : statuses) {
             roles << QString::fromStdString(s.role);
-            QVERIFY(s.selected);  // the configuration selects the folder, the bus and the joystick
             QVERIFY(!s.detail.empty());
         }
-        QCOMPARE(roles, QStringList({"ultrasound", "robot", "joystick"}));
+        QCOMPARE(roles, QStringList({"ultrasound", "robot", "robot", "joystick"}));
+        // The configuration selects the folder, the SocketCAN bus (not the simulated one) and the joystick.
+        QVERIFY(statuses[0].selected && !statuses[1].selected && statuses[2].selected &&
+                statuses[3].selected);
         QCOMPARE(statuses[0].state, DeviceState::Ready);
-        QCOMPARE(statuses[1].state, DeviceState::Unavailable);
-        QVERIFY(statuses[1].detail.find("sonopilot-no0") != std::string::npos);
+        QCOMPARE(statuses[1].state, DeviceState::Ready);  // the simulated drives enable
+        QCOMPARE(statuses[2].state, DeviceState::Unavailable);
+        QVERIFY(statuses[2].detail.find("sonopilot-no0") != std::string::npos);
     }
 
     void stateNamesAreDistinct() {

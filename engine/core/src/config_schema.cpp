@@ -177,13 +177,12 @@ const Schema& Schema::builtin() {
                .description = "Restart the folder replay from the first frame after the last."});
         s.add({.key = "devices.robot.backend",
                .type = T::Choice,
-               .defaultValue = "sim",
-               .choices = {"sim", "canopen-sim", "socketcan"},
+               .defaultValue = "canopen-sim",
+               .choices = {"canopen-sim", "socketcan"},
                .description =
-                   "Robot drives. sim: the virtual patient's robot plant; canopen-sim: the same plant "
-                   "behind the whole CANopen path (master, frames over a socket pair, six simulated CiA "
-                   "402 drives); socketcan: CANopen drives on the SocketCAN interface "
-                   "devices.robot.can_interface."});
+                   "Robot drives. canopen-sim: the whole CANopen path (master, frames over a socket "
+                   "pair, six simulated CiA 402 drives); socketcan: CANopen drives on the SocketCAN "
+                   "interface devices.robot.can_interface."});
         s.add({.key = "devices.robot.can_interface",
                .type = T::String,
                .defaultValue = "can0",

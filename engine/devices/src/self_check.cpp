@@ -2,6 +2,7 @@
 
 #include "sonopilot/devices/image_folder_source.hpp"
 #include "sonopilot/devices/sdl_joystick.hpp"
+#include "sonopilot/devices/simulated_can_bus.hpp"
 #include "sonopilot/devices/socketcan.hpp"
 
 namespace sonopilot::devices {
@@ -14,6 +15,7 @@ std::vector<DeviceStatus> selfCheck(const config::Config& config) {
     };
     mark(ImageFolderSource::probe(config.getString("devices.ultrasound.folder")),
          "devices.ultrasound.source");
+    mark(SimulatedCanBus::probe(), "devices.robot.backend");
     mark(SocketCanTransport::probe(config.getString("devices.robot.can_interface")), "devices.robot.backend");
     mark(probeSdlJoystick(static_cast<int>(config.getInt("devices.joystick.index"))),
          "devices.joystick.backend");
