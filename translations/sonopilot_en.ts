@@ -35,12 +35,12 @@
     </message>
     <message>
         <location filename="../app/cli/bench_command.cpp" line="23"/>
-        <source>Length of timed loops (default 1).</source>
+        <source>s</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
         <location filename="../app/cli/bench_command.cpp" line="23"/>
-        <source>s</source>
+        <source>Length of timed loops (default: the benchmark&apos;s own, see --list).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
@@ -54,7 +54,7 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="44"/>
+        <location filename="../app/cli/bench_command.cpp" line="46"/>
         <source>--seconds: &apos;%1&apos; is not a duration in (0, 3600]</source>
         <translation type="unfinished"></translation>
     </message>
@@ -236,32 +236,32 @@
 <context>
     <name>SelfCheckCommand</name>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="20"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="21"/>
         <source>Ask every device backend for its status.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="23"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="24"/>
         <source>Print one JSON object per backend.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="24"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="25"/>
         <source>Fail (exit 1) unless every selected backend is ready.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="29"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="30"/>
         <source>unexpected argument &apos;%1&apos;</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="57"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="62"/>
         <source>* = selected by the configuration</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="60"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="65"/>
         <source>selfcheck: a selected device backend is not ready</source>
         <translation type="unfinished"></translation>
     </message>
@@ -336,7 +336,7 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="51"/>
+        <location filename="../app/cli/simulate_command.cpp" line="52"/>
         <source>rgbd: frames to write at 30 frames/s (1-10000).</source>
         <translation type="unfinished"></translation>
     </message>
@@ -392,7 +392,7 @@
     </message>
     <message>
         <location filename="../app/cli/simulate_command.cpp" line="50"/>
-        <location filename="../app/cli/simulate_command.cpp" line="51"/>
+        <location filename="../app/cli/simulate_command.cpp" line="52"/>
         <source>n</source>
         <translation type="unfinished"></translation>
     </message>

@@ -35,13 +35,13 @@
     </message>
     <message>
         <location filename="../app/cli/bench_command.cpp" line="23"/>
-        <source>Length of timed loops (default 1).</source>
-        <translation>計測ループの長さ（既定値 1）。</translation>
+        <source>s</source>
+        <translation>秒</translation>
     </message>
     <message>
         <location filename="../app/cli/bench_command.cpp" line="23"/>
-        <source>s</source>
-        <translation>秒</translation>
+        <source>Length of timed loops (default: the benchmark&apos;s own, see --list).</source>
+        <translation>計時ループの長さ（既定値: ベンチマークごとの値、--list を参照）。</translation>
     </message>
     <message>
         <location filename="../app/cli/bench_command.cpp" line="35"/>
@@ -54,7 +54,7 @@
         <translation>不明なベンチマーク &apos;%1&apos;</translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="44"/>
+        <location filename="../app/cli/bench_command.cpp" line="46"/>
         <source>--seconds: &apos;%1&apos; is not a duration in (0, 3600]</source>
         <translation>--seconds: &apos;%1&apos; は (0, 3600] の範囲の時間ではありません</translation>
     </message>
@@ -236,32 +236,32 @@
 <context>
     <name>SelfCheckCommand</name>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="20"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="21"/>
         <source>Ask every device backend for its status.</source>
         <translation>すべてのデバイスバックエンドに状態を問い合わせます。</translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="23"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="24"/>
         <source>Print one JSON object per backend.</source>
         <translation>バックエンドごとに JSON オブジェクトを 1 つ表示します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="24"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="25"/>
         <source>Fail (exit 1) unless every selected backend is ready.</source>
         <translation>選択されたバックエンドがすべて準備完了でなければ失敗します（終了コード 1）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="29"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="30"/>
         <source>unexpected argument &apos;%1&apos;</source>
         <translation>予期しない引数 &apos;%1&apos;</translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="57"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="62"/>
         <source>* = selected by the configuration</source>
         <translation>* = 設定で選択されたもの</translation>
     </message>
     <message>
-        <location filename="../app/cli/selfcheck_command.cpp" line="60"/>
+        <location filename="../app/cli/selfcheck_command.cpp" line="65"/>
         <source>selfcheck: a selected device backend is not ready</source>
         <translation>selfcheck: 選択されたデバイスバックエンドが準備完了ではありません</translation>
     </message>
@@ -336,7 +336,7 @@
         <translation>秒</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="51"/>
+        <location filename="../app/cli/simulate_command.cpp" line="52"/>
         <source>rgbd: frames to write at 30 frames/s (1-10000).</source>
         <translation>rgbd: 書き出すフレーム数（30 フレーム/秒、1〜10000）。</translation>
     </message>
@@ -392,7 +392,7 @@
     </message>
     <message>
         <location filename="../app/cli/simulate_command.cpp" line="50"/>
-        <location filename="../app/cli/simulate_command.cpp" line="51"/>
+        <location filename="../app/cli/simulate_command.cpp" line="52"/>
         <source>n</source>
         <translation>n</translation>
     </message>

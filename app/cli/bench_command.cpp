@@ -20,7 +20,8 @@ public:
         parser.addPositionalArgument(tr("name"), tr("The benchmark to run (see --list)."), tr("NAME"));
         parser.addOption({"list", tr("List the benchmarks.")});
         parser.addOption({"json", tr("Print the figures as one JSON object.")});
-        parser.addOption({"seconds", tr("Length of timed loops (default 1)."), tr("s"), QStringLiteral("1")});
+        parser.addOption(
+            {"seconds", tr("Length of timed loops (default: the benchmark's own, see --list)."), tr("s")});
     }
 
     ExitCode run(const QCommandLineParser& parser, const QStringList& args, Context& context) override {
@@ -38,8 +39,10 @@ public:
         if (benchmark == nullptr) {
             throw UsageError(tr("unknown benchmark '%1'").arg(args.first()).toStdString());
         }
-        bool ok = false;
-        const double seconds = parser.value(QStringLiteral("seconds")).toDouble(&ok);
+        bool ok = true;
+        const double seconds = parser.isSet(QStringLiteral("seconds"))
+                                   ? parser.value(QStringLiteral("seconds")).toDouble(&ok)
+                                   : benchmark->defaultSeconds;
         if (!ok || !(seconds > 0.0) || seconds > 3600.0) {
             throw UsageError(tr("--seconds: '%1' is not a duration in (0, 3600]")
                                  .arg(parser.value("seconds"))

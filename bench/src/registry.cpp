@@ -8,9 +8,11 @@ namespace sonopilot::bench {
 Benchmark logBenchmark();
 Benchmark ultrasoundBenchmark();
 Benchmark simBenchmark();
+Benchmark controlBenchmark();
 
 const std::vector<Benchmark>& all() {
-    static const std::vector<Benchmark> benchmarks{logBenchmark(), ultrasoundBenchmark(), simBenchmark()};
+    static const std::vector<Benchmark> benchmarks{logBenchmark(), ultrasoundBenchmark(), simBenchmark(),
+                                                   controlBenchmark()};
     return benchmarks;
 }
 

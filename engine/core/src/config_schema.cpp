@@ -241,6 +241,22 @@ const Schema& Schema::builtin() {
                .description = "Which connected joystick to use, in SDL's enumeration order."});
         addMotionKeys(s);
         addSafetyKeys(s);
+        s.add({.key = "control.rate_hz",
+               .type = T::Number,
+               .defaultValue = 200.0,
+               .min = 50.0,
+               .max = 1000.0,
+               .description = "Control loop rate (the seed robot's 5 ms cycle)."});
+        s.add({.key = "control.max_missed_cycles",
+               .type = T::Integer,
+               .defaultValue = 4,
+               .min = 1,
+               .max = 100,
+               .description = "Consecutive missed control deadlines tolerated; one more is a quick stop."});
+        s.add({.key = "control.realtime_priority",
+               .type = T::Bool,
+               .defaultValue = true,
+               .description = "Run the control thread at SCHED_FIFO with locked memory where permitted."});
         s.add({.key = "ultrasound.roi",
                .type = T::String,
                .defaultValue = "auto",

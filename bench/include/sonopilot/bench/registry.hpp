@@ -21,6 +21,7 @@ struct Benchmark {
     std::string name;
     std::string description;
     std::function<std::vector<Figure>(const Options&)> run;
+    double defaultSeconds = 1.0;  ///< Options::seconds when --seconds is not given
 };
 
 /// Every benchmark, in the order `bench --list` prints them.

@@ -29,4 +29,32 @@ struct SimulatedCanBus {
     [[nodiscard]] static DeviceStatus probe();
 };
 
+/// The simulated bus as one robot device: the master's read and write, with the drives answering right after
+/// each write. This is what the engine holds for `devices.robot.backend = canopen-sim`.
+class SimulatedCanRobot final : public RobotDrives {
+public:
+    explicit SimulatedCanRobot(const CanOpenSettings& settings = {}, DriveModel model = {})
+        : bus_(SimulatedCanBus::make(settings, model)) {}
+
+    [[nodiscard]] std::string backend() const override { return "canopen-sim"; }
+    void enable(double nowS) override {
+        bus_.drives->pump(nowS);
+        bus_.master->enable(nowS);
+    }
+    void quickStop(const std::string& reason, double nowS) override {
+        bus_.master->quickStop(reason, nowS);
+        bus_.drives->pump(nowS);
+    }
+    [[nodiscard]] RobotFeedback read(double nowS) override { return bus_.master->read(nowS); }
+    [[nodiscard]] WriteStatus write(const JointArray& setpoints, double nowS) override {
+        const WriteStatus status = bus_.master->write(setpoints, nowS);
+        bus_.drives->pump(nowS);
+        return status;
+    }
+    [[nodiscard]] SimulatedCanBus& bus() noexcept { return bus_; }
+
+private:
+    SimulatedCanBus bus_;
+};
+
 }  // namespace sonopilot::devices

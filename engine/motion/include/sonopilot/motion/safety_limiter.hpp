@@ -92,6 +92,8 @@ public:
     /// and stays uninitialised, if the pose itself violates a static limit.
     [[nodiscard]] bool reset(const Eigen::Isometry3d& pose, double tS);
     [[nodiscard]] bool initialised() const noexcept { return initialised_; }
+    /// Back to uninitialised (the drives were disabled): reset() again before any motion.
+    void release() noexcept { initialised_ = false; }
     [[nodiscard]] LimiterOutput limit(const LimiterInput& input);
     /// An explicit stop: the setpoint stays, the rate state returns to rest.
     [[nodiscard]] LimiterOutput hold(double tS);

@@ -1,0 +1,190 @@
+#include "sonopilot/runtime/control_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include "sonopilot/core/config.hpp"
+#include "sonopilot/core/log.hpp"
+
+namespace sonopilot::runtime {
+namespace {
+
+constexpr log::Category kLog{"control"};
+
+devices::JointArray toArray(const motion::Joints& q) {
+    devices::JointArray a{};
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        a[i] = q[static_cast<Eigen::Index>(i)];
+    }
+    return a;
+}
+
+motion::Joints toJoints(const devices::JointArray& a) {
+    motion::Joints q;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        q[static_cast<Eigen::Index>(i)] = a[i];
+    }
+    return q;
+}
+
+// SCHED_FIFO and locked memory where permitted; otherwise one line in the log, and the loop carries on.
+void raisePriority() {
+    sched_param param{};
+    param.sched_priority = 80;
+    const int fifo = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &param);
+    const int locked = ::mlockall(MCL_CURRENT | MCL_FUTURE);
+    if (fifo != 0 || locked != 0) {
+        kLog.log(
+            log::Level::Info,
+            "real-time priority not permitted here (SCHED_FIFO %s, mlockall %s); running at normal priority",
+            fifo == 0 ? "ok" : "refused", locked == 0 ? "ok" : "refused");
+    } else {
+        kLog.log(log::Level::Info, "control thread at SCHED_FIFO priority %d with locked memory",
+                 param.sched_priority);
+    }
+}
+
+}  // namespace
+
+ControlSettings controlSettingsFromConfig(const config::Config& c) {
+    ControlSettings s;
+    s.periodS = 1.0 / c.getNumber("control.rate_hz");
+    s.maxConsecutiveMisses = static_cast<int>(c.getInt("control.max_missed_cycles"));
+    s.realtimePriority = c.getBool("control.realtime_priority");
+    return s;
+}
+
+void JitterStats::add(double latenessS) noexcept {
+    const double us = std::max(0.0, latenessS * 1e6);
+    const auto bin = static_cast<std::size_t>(std::min(us / kBinUs, static_cast<double>(kBins)));
+    ++bins_[bin];
+    ++count_;
+    maxUs_ = std::max(maxUs_, us);
+}
+
+double JitterStats::quantileUs(double q) const noexcept {
+    if (count_ == 0) {
+        return 0.0;
+    }
+    const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_)));
+    std::uint64_t seen = 0;
+    for (std::size_t i = 0; i < bins_.size(); ++i) {
+        seen += bins_[i];
+        if (seen >= std::max<std::uint64_t>(rank, 1)) {
+            return std::min((static_cast<double>(i) + 0.5) * kBinUs, maxUs_);
+        }
+    }
+    return maxUs_;
+}
+
+ControlLoop::ControlLoop(devices::RobotDrives& robot, motion::SafetyLimiter& limiter, Clock& clock,
+                         ControlSettings settings)
+    : robot_(robot), limiter_(limiter), clock_(clock), settings_(settings) {}
+
+ControlLoop::~ControlLoop() {
+    stop();
+}
+
+double ControlLoop::runCycle(double deadlineS, double wokeS) {
+    const double lateness = wokeS - deadlineS;
+    jitter_.add(lateness);
+    ++stats_.cycles;
+    // A wake-up a whole period late means the deadline passed without a cycle.
+    if (lateness >= settings_.periodS) {
+        const auto passed = static_cast<int>(std::floor(lateness / settings_.periodS));
+        stats_.missed += static_cast<std::uint64_t>(passed);
+        stats_.consecutiveMissed += passed;
+    } else {
+        stats_.consecutiveMissed = 0;
+    }
+    const devices::RobotFeedback fb = robot_.read(wokeS);
+    stats_.robot = fb.state;
+    if (stats_.consecutiveMissed > settings_.maxConsecutiveMisses &&
+        fb.state == devices::RobotState::Enabled) {
+        stats_.stoppedByOverrun = true;
+        robot_.quickStop("control loop missed " + std::to_string(stats_.consecutiveMissed) +
+                             " deadlines in a row (limit " + std::to_string(settings_.maxConsecutiveMisses) +
+                             ")",
+                         wokeS);
+        stats_.robot = devices::RobotState::QuickStopped;
+    } else if (fb.state == devices::RobotState::Enabled) {
+        if (auto newest = targets_.take()) {
+            target_ = newest;
+        }
+        if (!limiter_.initialised()) {
+            // Start from where the drives are, at rest, holding this cycle; the target is what is asked from
+            // now on.
+            const auto fk = limiter_.kinematics().forward(toJoints(fb.joints), limiter_.kinematics().home());
+            if (fk.status != motion::FkStatus::Ok || !limiter_.reset(fk.probe, wokeS)) {
+                robot_.quickStop("the drives' pose is outside the limits or cannot be solved", wokeS);
+            } else {
+                (void)robot_.write(fb.joints, wokeS);
+            }
+            target_.reset();
+        } else {
+            motion::LimiterInput in{.tS = wokeS, .target = target_ ? target_->probe : limiter_.setpoint()};
+            in.measured = toJoints(fb.joints);
+            last_ = limiter_.limit(in);
+            if (last_.verdict == motion::Verdict::Rejected) {
+                ++stats_.limiterRejections;
+                stats_.lastRejection = last_.rejectedFor;
+            }
+            (void)robot_.write(toArray(last_.joints), wokeS);
+        }
+    } else {
+        // Not enabled (or enabling): no limited motion; the drives hold where they are.
+        limiter_.setSkinContact(std::nullopt);
+        limiter_.release();
+        (void)robot_.write(fb.joints, wokeS);
+    }
+    publishedCycles_.store(stats_.cycles, std::memory_order_relaxed);
+    publishedMissed_.store(stats_.missed, std::memory_order_relaxed);
+    publishedRejections_.store(stats_.limiterRejections, std::memory_order_relaxed);
+    publishedRobot_.store(static_cast<int>(stats_.robot), std::memory_order_relaxed);
+    // The next deadline on the fixed grid, skipping those already passed.
+    double next = deadlineS + settings_.periodS;
+    if (next <= wokeS) {
+        next += std::ceil((wokeS - next) / settings_.periodS + 1e-9) * settings_.periodS;
+    }
+    return next;
+}
+
+void ControlLoop::run(const std::stop_token& stop) {
+    if (settings_.realtimePriority) {
+        raisePriority();
+    }
+    double deadline = clock_.nowS() + settings_.periodS;
+    while (!stop.stop_requested()) {
+        clock_.sleepUntil(deadline);
+        deadline = runCycle(deadline, clock_.nowS());
+    }
+}
+
+void ControlLoop::start() {
+    thread_ = std::jthread([this](const std::stop_token& stop) { run(stop); });
+}
+
+void ControlLoop::stop() {
+    if (thread_.joinable()) {
+        thread_.request_stop();
+        thread_.join();
+    }
+}
+
+ControlStats ControlLoop::stats() const {
+    if (!thread_.joinable()) {
+        return stats_;
+    }
+    ControlStats s;
+    s.cycles = publishedCycles_.load(std::memory_order_relaxed);
+    s.missed = publishedMissed_.load(std::memory_order_relaxed);
+    s.limiterRejections = publishedRejections_.load(std::memory_order_relaxed);
+    s.robot = static_cast<devices::RobotState>(publishedRobot_.load(std::memory_order_relaxed));
+    return s;
+}
+
+}  // namespace sonopilot::runtime
