@@ -139,7 +139,8 @@ private slots:
         motion::SafetyLimiter limiter(motion::Kinematics(motion::makeGeometry({})),
                                       motion::defaultLimits(motion::Mechanism::Ups));
         SteadyClock clock;
-        ControlLoop loop(robot, limiter, clock, ControlSettings{});
+        // Normal priority: a test shares the machine with the rest of the suite.
+        ControlLoop loop(robot, limiter, clock, ControlSettings{.realtimePriority = false});
         const double start = clock.nowS();
         loop.start();
         std::this_thread::sleep_for(std::chrono::milliseconds(300));

@@ -36,7 +36,12 @@ void raisePriority() {
     sched_param param{};
     param.sched_priority = 80;
     const int fifo = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &param);
+#if defined(__SANITIZE_ADDRESS__)
+    // AddressSanitizer maps terabytes of shadow memory: locking future mappings would try to pin it all.
+    const int locked = -1;
+#else
     const int locked = ::mlockall(MCL_CURRENT | MCL_FUTURE);
+#endif
     if (fifo != 0 || locked != 0) {
         kLog.log(
             log::Level::Info,
