@@ -7,6 +7,7 @@
 #include <QStringList>
 #include "cli/command.hpp"
 #include "sonopilot/core/errors.hpp"
+#include "sonopilot/core/parse.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -96,17 +97,12 @@ public:
 private:
     // x,y,z,rx,ry,rz in mm and degrees.
     static std::array<double, 6> poseValues(const QCommandLineParser& parser, const char* option) {
-        const QStringList parts = parser.value(option).split(',');
-        std::array<double, 6> v{};
-        bool ok = parts.size() == 6;
-        for (int i = 0; ok && i < 6; ++i) {
-            v[static_cast<std::size_t>(i)] = parts[i].toDouble(&ok);
+        const std::string text = parser.value(option).toStdString();
+        const auto values = parseSixNumbers(text);
+        if (!values) {
+            throw UsageError(std::string("--") + option + ": '" + text + "' is not x,y,z,rx,ry,rz");
         }
-        if (!ok) {
-            throw UsageError(std::string("--") + option + ": '" + parser.value(option).toStdString() +
-                             "' is not x,y,z,rx,ry,rz");
-        }
-        return v;
+        return *values;
     }
 
     static sim::ProbePose toPose(const std::array<double, 6>& v) {

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "sonopilot/bench/registry.hpp"
+#include "sonopilot/core/units.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
 #include "sonopilot/runtime/control_loop.hpp"
 
@@ -29,7 +30,7 @@ std::vector<Figure> runControl(const Options& options) {
     while (clock.nowS() - start < options.seconds) {
         // The sequence's side: a new target every 50 ms, a 10 mm sweep at 0.2 Hz.
         Eigen::Isometry3d target = limiter.kinematics().home();
-        target.translation().x() += 10.0 * std::sin(2.0 * 3.14159265358979 * 0.2 * (clock.nowS() - start));
+        target.translation().x() += 10.0 * std::sin(2.0 * units::kPi * 0.2 * (clock.nowS() - start));
         loop.setTarget({.probe = target, .stampS = clock.nowS()});
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }

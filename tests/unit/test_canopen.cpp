@@ -2,13 +2,13 @@
 // real struct can_frame bytes, on a virtual 5 ms clock: start-up, CSP motion, the quick stops (EMCY,
 // heartbeat loss, operator), bus-off and restart, malformed frames, and SDO aborts and timeouts.
 #include <cmath>
-#include <memory>
 
 #include <sys/socket.h>
 #include <QtTest>
 
 #include <linux/can/error.h>
 
+#include "sonopilot/core/config.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
 
 using namespace sonopilot::devices;
@@ -26,7 +26,9 @@ struct Bench {
     JointArray setpoints{};
 
     explicit Bench(CanOpenSettings settings = {})
-        : bus(SimulatedCanBus::make(settings)), sim(bus.drives.get()), master(bus.master.get()) {}
+        : bus(SimulatedCanBus::make(settings)), sim(bus.drives.get()), master(bus.master.get()) {
+        sim->setRecording(true);
+    }
 
     RobotFeedback cycle() { return bus.cycle(t += kCycle, setpoints); }
 
@@ -83,6 +85,28 @@ private slots:
         QVERIFY(emcyText(0x8130).find("heartbeat") != std::string::npos);
         const auto emcy = parseEmcy(emcyFrame(2, {.code = 0x2310, .errorRegister = 0x03}));
         QVERIFY(emcy && emcy->code == 0x2310 && emcy->errorRegister == 0x03);
+    }
+
+    void settingsComeFromTheConfiguration() {
+        sonopilot::config::Config c;
+        c.set("devices.robot.first_node=11");
+        c.set("devices.robot.counts_per_unit=2000");
+        c.set("devices.robot.heartbeat_timeout_ms=150");
+        c.set("devices.robot.drive_heartbeat_ms=25");
+        c.set("devices.robot.sdo_timeout_ms=30");
+        c.set("devices.robot.bus_off_restart_ms=500");
+        const CanOpenSettings s = canOpenSettingsFromConfig(c);
+        QCOMPARE(int(s.firstNode), 11);
+        QCOMPARE(s.countsPerUnit, 2000.0);
+        QCOMPARE(s.heartbeatTimeoutS, 0.15);
+        QCOMPARE(int(s.driveHeartbeatMs), 25);
+        QCOMPARE(s.sdoTimeoutS, 0.03);
+        QCOMPARE(s.busOffRestartS, 0.5);
+        // The self-check's simulated bus runs with them: drives 11..16 enable.
+        QCOMPARE(SimulatedCanBus::probe(s).state, DeviceState::Ready);
+        CanOpenSettings deaf = s;
+        deaf.heartbeatTimeoutS = 0.01;  // shorter than the drives' 25 ms heartbeat period
+        QCOMPARE(SimulatedCanBus::probe(deaf).state, DeviceState::Unavailable);
     }
 
     void startsUpToOperationEnabled() {
@@ -142,9 +166,11 @@ private slots:
         // 6.3 mm/s peak through a 10 ms lag plus a cycle of transport: about 0.1 mm behind, never more.
         QVERIFY2(worst < 0.15, qPrintable(QString::number(worst)));
         QVERIFY(worst > 0.01);  // and it is a lag, not a copy
-        // Positions are whole encoder counts.
-        const double counts = b.sim->positionCounts(0);
-        QVERIFY(std::isfinite(counts));
+        // Positions arrive in whole encoder counts, while the drive's own position is continuous.
+        const RobotFeedback fb = b.cycle();
+        const double counts = fb.joints[0] * CanOpenSettings{}.countsPerUnit;
+        QVERIFY(std::abs(counts - std::round(counts)) < 1e-6);
+        QVERIFY(std::abs(b.sim->positionCounts(0) - std::round(b.sim->positionCounts(0))) > 1e-9);
     }
 
     void emcyQuickStopsAllAxesWithinTwoCycles() {

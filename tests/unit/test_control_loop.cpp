@@ -5,6 +5,7 @@
 
 #include <QtTest>
 
+#include "sonopilot/core/config.hpp"
 #include "sonopilot/core/latest.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
 #include "sonopilot/runtime/control_loop.hpp"
@@ -30,14 +31,13 @@ struct Rig {
     ControlLoop loop;
     double deadline = 0.005;
 
-    Rig() : robot(settingsAtHome()), loop(robot, limiter, clock, ControlSettings{.realtimePriority = false}) {
+    Rig() : loop(robot, limiter, clock, ControlSettings{.realtimePriority = false}) {
         // The drives start where the mechanism's home pose puts them.
         const auto home = limiter.kinematics().inverse(limiter.kinematics().home()).joints;
         for (int d = 0; d < 6; ++d) {
             robot.bus().drives->setPositionCounts(d, home[d] * 10000.0);
         }
     }
-    static devices::CanOpenSettings settingsAtHome() { return {}; }
 
     // One on-time cycle (woken `lateS` after its deadline).
     void cycle(double lateS = 0.0) {
@@ -62,6 +62,18 @@ class TestControlLoop : public QObject {
     Q_OBJECT
 
 private slots:
+    void settingsComeFromTheConfiguration() {
+        config::Config c;
+        c.set("control.rate_hz=250");
+        c.set("control.max_missed_cycles=7");
+        c.set("control.realtime_priority=false");
+        const ControlSettings s = controlSettingsFromConfig(c);
+        QCOMPARE(s.periodS, 0.004);
+        QCOMPARE(s.maxConsecutiveMisses, 7);
+        QVERIFY(!s.realtimePriority);
+        QCOMPARE(controlSettingsFromConfig(config::Config{}).periodS, 0.005);
+    }
+
     void followsATargetThroughTheLimiter() {
         Rig rig;
         QVERIFY(rig.enable());

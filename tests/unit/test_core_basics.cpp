@@ -3,6 +3,7 @@
 #include <QtTest>
 
 #include "sonopilot/core/frames.hpp"
+#include "sonopilot/core/parse.hpp"
 #include "sonopilot/core/paths.hpp"
 #include "sonopilot/core/units.hpp"
 
@@ -12,6 +13,33 @@ class TestCoreBasics : public QObject {
     Q_OBJECT
 
 private slots:
+    void sixNumbers_data() {
+        QTest::addColumn<QString>("text");
+        QTest::addColumn<bool>("valid");
+        QTest::addColumn<double>("last");
+        QTest::newRow("plain") << "0,0,-60,180,0,0" << true << 0.0;
+        QTest::newRow("signs, exponent, blanks") << " +1, -2.5 ,3e1,4,5 , 6.25 " << true << 6.25;
+        QTest::newRow("five") << "1,2,3,4,5" << false << 0.0;
+        QTest::newRow("seven") << "1,2,3,4,5,6,7" << false << 0.0;
+        QTest::newRow("empty field") << "1,,3,4,5,6" << false << 0.0;
+        QTest::newRow("trailing comma") << "1,2,3,4,5,6," << false << 0.0;
+        QTest::newRow("word") << "1,2,3,4,5,x" << false << 0.0;
+        QTest::newRow("nan") << "1,2,3,4,5,nan" << false << 0.0;
+        QTest::newRow("inf") << "1,2,3,4,5,inf" << false << 0.0;
+        QTest::newRow("two signs") << "1,2,3,4,5,+-6" << false << 0.0;
+        QTest::newRow("blank") << "" << false << 0.0;
+    }
+    void sixNumbers() {
+        QFETCH(QString, text);
+        QFETCH(bool, valid);
+        QFETCH(double, last);
+        const auto values = parseSixNumbers(text.toStdString());
+        QCOMPARE(values.has_value(), valid);
+        if (valid) {
+            QCOMPARE((*values)[5], last);
+        }
+    }
+
     void conversions_data() {
         QTest::addColumn<double>("deg");
         QTest::addColumn<double>("rad");

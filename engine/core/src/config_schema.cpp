@@ -2,6 +2,7 @@
 // that the document and this table agree. Add a key here only together with the code that reads it.
 
 #include "sonopilot/core/config.hpp"
+#include "sonopilot/core/parse.hpp"
 
 namespace sonopilot::config {
 namespace {
@@ -24,26 +25,6 @@ bool isRoiText(std::string_view text) {
         }
     }
     return inNumber && numbers == 4;
-}
-
-// "x,y,z,rx,ry,rz": six numbers separated by commas.
-bool isSixNumbers(std::string_view text) {
-    int fields = 1;
-    bool digit = false;
-    for (const char c : text) {
-        if (c == ',') {
-            if (!digit) {
-                return false;
-            }
-            ++fields;
-            digit = false;
-        } else if ((c >= '0' && c <= '9')) {
-            digit = true;
-        } else if (c != '.' && c != '-' && c != '+' && c != 'e' && c != 'E') {
-            return false;
-        }
-    }
-    return digit && fields == 6;
 }
 
 KeySpec number(std::string key, double value, double lo, double hi, std::string description) {
@@ -95,7 +76,7 @@ void addMotionKeys(Schema& s) {
     s.add({.key = "motion.tool",
            .type = ValueType::String,
            .defaultValue = "0,0,-60,180,0,0",
-           .accepts = isSixNumbers,
+           .accepts = [](std::string_view text) { return parseSixNumbers(text).has_value(); },
            .acceptsHelp = "x,y,z,rx,ry,rz in mm and degrees",
            .description =
                "The tool transform T_platform_probe: the probe tip in the platform frame, rotation "

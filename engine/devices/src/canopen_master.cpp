@@ -244,7 +244,8 @@ void CanOpenMaster::handle(const can_frame& f, double nowS) {
         return;
     }
     Axis& a = axes_[static_cast<std::size_t>(index)];
-    const std::string name = "drive " + std::to_string(a.node);
+    // Named only on the rare paths that report something: no allocation for the cyclic frames.
+    const auto name = [&a] { return "drive " + std::to_string(a.node); };
     switch (function) {
         case kHeartbeatBase: {
             if (f.len != 1) {
@@ -253,7 +254,7 @@ void CanOpenMaster::handle(const can_frame& f, double nowS) {
             }
             const auto nmt = static_cast<NmtState>(f.data[0]);
             if (nmt == NmtState::BootUp && state_ == RobotState::Enabled) {
-                stopAll(RobotState::Fault, name + " rebooted", nowS);
+                stopAll(RobotState::Fault, name() + " rebooted", nowS);
             }
             a.nmt = nmt;
             a.heartbeatS = nowS;
@@ -270,9 +271,10 @@ void CanOpenMaster::handle(const can_frame& f, double nowS) {
             a.positionSeen = true;
             if (state_ == RobotState::Enabled &&
                 decodeStatusword(*a.statusword) != Cia402State::OperationEnabled) {
-                stopAll(RobotState::Fault,
-                        name + " left operation enabled (" + stateName(decodeStatusword(*a.statusword)) + ")",
-                        nowS);
+                stopAll(
+                    RobotState::Fault,
+                    name() + " left operation enabled (" + stateName(decodeStatusword(*a.statusword)) + ")",
+                    nowS);
             }
             return;
         case kEmcyBase: {
@@ -283,10 +285,10 @@ void CanOpenMaster::handle(const can_frame& f, double nowS) {
             }
             ++counters_.emcy;
             if (emcy->code == 0) {
-                kLog.log(log::Level::Info, "%s: error reset", name.c_str());
+                kLog.log(log::Level::Info, "%s: error reset", name().c_str());
                 return;
             }
-            const std::string what = name + " EMCY " + emcyText(emcy->code);
+            const std::string what = name() + " EMCY " + emcyText(emcy->code);
             if (running()) {
                 stopAll(RobotState::Fault, what, nowS);
             } else {
@@ -306,7 +308,7 @@ void CanOpenMaster::handle(const can_frame& f, double nowS) {
             const PendingSdo p = a.sdo.front();
             a.sdo.pop_front();
             if (reply->kind == SdoReply::Kind::Aborted) {
-                const std::string what = name + ": SDO " + (p.request.write ? "write " : "read ") +
+                const std::string what = name() + ": SDO " + (p.request.write ? "write " : "read ") +
                                          objectText(p.request.object) +
                                          " aborted: " + abortText(reply->abortCode);
                 if (p.configuration) {
@@ -426,7 +428,6 @@ RobotFeedback CanOpenMaster::read(double nowS) {
 }
 
 WriteStatus CanOpenMaster::write(const JointArray& setpoints, double nowS) {
-    (void)nowS;
     if (state_ != RobotState::Enabled && !(state_ == RobotState::Enabling && phase_ == Phase::Walking)) {
         return WriteStatus::NotEnabled;
     }

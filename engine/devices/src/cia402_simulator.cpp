@@ -100,7 +100,9 @@ void Cia402Simulator::pump(double nowS) {
         if (busOff_) {
             continue;  // nothing passes a bus-off controller
         }
-        received_.push_back({syncCount_, f.can_id});
+        if (recording_) {
+            received_.push_back({syncCount_, f.can_id});
+        }
         handle(f, nowS);
     }
     for (Drive& d : drives_) {

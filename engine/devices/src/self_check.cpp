@@ -15,7 +15,7 @@ std::vector<DeviceStatus> selfCheck(const config::Config& config) {
     };
     mark(ImageFolderSource::probe(config.getString("devices.ultrasound.folder")),
          "devices.ultrasound.source");
-    mark(SimulatedCanBus::probe(), "devices.robot.backend");
+    mark(SimulatedCanBus::probe(canOpenSettingsFromConfig(config)), "devices.robot.backend");
     mark(SocketCanTransport::probe(config.getString("devices.robot.can_interface")), "devices.robot.backend");
     mark(probeSdlJoystick(static_cast<int>(config.getInt("devices.joystick.index"))),
          "devices.joystick.backend");

@@ -37,17 +37,16 @@ RobotFeedback SimulatedCanBus::cycle(double nowS, const JointArray& setpoints) {
     return fb;
 }
 
-DeviceStatus SimulatedCanBus::probe() {
+DeviceStatus SimulatedCanBus::probe(const CanOpenSettings& settings) {
     DeviceStatus status{.role = "robot", .backend = "canopen-sim"};
     try {
-        SimulatedCanBus bus = make();
-        constexpr double kCycleS = 0.005;
+        SimulatedCanBus bus = make(settings);
         double t = 0.0;
         bus.drives->pump(t);
         bus.master->enable(t);
         RobotFeedback fb;
         while (t < 2.0 && fb.state != RobotState::Enabled && fb.state != RobotState::Fault) {
-            t += kCycleS;
+            t += settings.cycleS;
             fb = bus.cycle(t, fb.joints);
         }
         status.state = fb.state == RobotState::Enabled ? DeviceState::Ready : DeviceState::Unavailable;

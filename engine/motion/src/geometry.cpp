@@ -2,11 +2,11 @@
 
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <string>
 
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/errors.hpp"
+#include "sonopilot/core/parse.hpp"
 #include "sonopilot/core/units.hpp"
 #include "sonopilot/motion/kinematics.hpp"
 
@@ -15,27 +15,6 @@ namespace {
 
 Eigen::Vector3d onCircle(double radiusMm, double angleRad, double zMm) {
     return {radiusMm * std::cos(angleRad), radiusMm * std::sin(angleRad), zMm};
-}
-
-std::array<double, 6> parseSix(const std::string& text, const std::string& key) {
-    std::array<double, 6> values{};
-    std::istringstream in(text);
-    for (std::size_t i = 0; i < values.size(); ++i) {
-        std::string item;
-        if (!std::getline(in, item, ',')) {
-            throw ConfigError(key, text, "x,y,z,rx,ry,rz in mm and degrees", "configuration");
-        }
-        try {
-            std::size_t used = 0;
-            values[i] = std::stod(item, &used);
-            if (used != item.size() || !std::isfinite(values[i])) {
-                throw std::invalid_argument(item);
-            }
-        } catch (const std::logic_error&) {
-            throw ConfigError(key, text, "x,y,z,rx,ry,rz in mm and degrees", "configuration");
-        }
-    }
-    return values;
 }
 
 }  // namespace
@@ -101,18 +80,14 @@ Geometry makeGeometry(const GeometryParams& p) {
     if (p.mechanism == Mechanism::Rus) {
         // The branch whose home crank angle lies nearer the middle of the angle range.
         const double middle = 0.5 * (g.jointMin[0] + g.jointMax[0]);
-        double best = 0.0;
-        for (const int branch : {1, -1}) {
-            g.rusBranch = branch;
-            const IkResult trial = Kinematics(g).inverse(g.homeProbe());
-            const double distance = trial.status == IkStatus::Ok ? std::abs(trial.joints[0] - middle)
-                                                                 : std::numeric_limits<double>::max();
-            if (branch == 1 || distance < best) {
-                best = distance;
-            } else {
-                g.rusBranch = 1;
-            }
-        }
+        const auto distance = [&](int branch) {
+            Geometry trial = g;
+            trial.rusBranch = branch;
+            const IkResult ik = Kinematics(trial).inverse(trial.homeProbe());
+            return ik.status == IkStatus::Ok ? std::abs(ik.joints[0] - middle)
+                                             : std::numeric_limits<double>::max();
+        };
+        g.rusBranch = distance(-1) < distance(1) ? -1 : 1;
     }
     const Kinematics provisional(g);
     const IkResult home = provisional.inverse(g.homeProbe());
@@ -150,7 +125,12 @@ Geometry geometryFromConfig(const config::Config& c) {
     p.rusRodMm = c.getNumber("motion.rus.rod_mm");
     p.rusMinDeg = c.getNumber("motion.rus.min_deg");
     p.rusMaxDeg = c.getNumber("motion.rus.max_deg");
-    p.platformToProbe = poseFromMmDeg(parseSix(c.getString("motion.tool"), "motion.tool"));
+    const std::string tool = c.getString("motion.tool");
+    const auto toolValues = parseSixNumbers(tool);
+    if (!toolValues) {  // the schema checks this already; a schema without that check still fails closed
+        throw ConfigError("motion.tool", tool, "x,y,z,rx,ry,rz in mm and degrees", "configuration");
+    }
+    p.platformToProbe = poseFromMmDeg(*toolValues);
     p.maxCondition = c.getNumber("motion.max_condition");
     try {
         return makeGeometry(p);

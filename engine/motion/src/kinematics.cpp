@@ -6,10 +6,12 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
+#include "sonopilot/core/units.hpp"
+
 namespace sonopilot::motion {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+constexpr double kPi = units::kPi;
 
 double wrapAngle(double a) {
     while (a > kPi) {
@@ -101,18 +103,22 @@ std::optional<Jacobian> Kinematics::jacobian(const Eigen::Isometry3d& probe) con
     if (ik.status != IkStatus::Ok) {
         return std::nullopt;
     }
+    return jacobian(probe, ik.joints);
+}
+
+std::optional<Jacobian> Kinematics::jacobian(const Eigen::Isometry3d& probe, const Joints& joints) const {
     Jacobian j;
     for (std::size_t i = 0; i < 6; ++i) {
         const auto row = static_cast<Eigen::Index>(i);
         const Eigen::Vector3d arm = probe.linear() * probeAnchorsMm_[i];  // tip to anchor, base frame
         const Eigen::Vector3d anchor = probe.translation() + arm;
         if (geometry_.mechanism == Mechanism::Ups) {
-            const Eigen::Vector3d u = (anchor - geometry_.baseAnchorsMm[i]) / ik.joints[row];
+            const Eigen::Vector3d u = (anchor - geometry_.baseAnchorsMm[i]) / joints[row];
             j.block<1, 3>(row, 0) = u.transpose();
             j.block<1, 3>(row, 3) = arm.cross(u).transpose();
             continue;
         }
-        const double t = ik.joints[row];
+        const double t = joints[row];
         const double h = geometry_.crankMm;
         const Eigen::Vector3d crankTip =
             geometry_.baseAnchorsMm[i] + h * (std::cos(t) * crankRadial_[i] + std::sin(t) * crankNormal_[i]);
@@ -130,7 +136,12 @@ std::optional<Jacobian> Kinematics::jacobian(const Eigen::Isometry3d& probe) con
 }
 
 double Kinematics::condition(const Eigen::Isometry3d& probe) const {
-    const auto j = jacobian(probe);
+    const IkResult ik = inverse(probe);
+    return ik.status == IkStatus::Ok ? condition(probe, ik.joints) : std::numeric_limits<double>::infinity();
+}
+
+double Kinematics::condition(const Eigen::Isometry3d& probe, const Joints& joints) const {
+    const auto j = jacobian(probe, joints);
     if (!j) {
         return std::numeric_limits<double>::infinity();
     }
@@ -163,7 +174,7 @@ FkResult Kinematics::newton(const Joints& joints, const Eigen::Isometry3d& start
             r.status = FkStatus::Ok;
             return r;
         }
-        const auto j = jacobian(x);
+        const auto j = jacobian(x, ik.joints);
         if (!j) {
             r.status = FkStatus::Singular;
             return r;

@@ -137,6 +137,7 @@ bool SafetyLimiter::reset(const Eigen::Isometry3d& pose, double tS) {
     if (ik.status != IkStatus::Ok) {
         return false;
     }
+    toRest();  // verified as a pose at rest, against a rest state
     LimiterInput in;
     in.tS = tS;
     if (verify(x, pose, ik.joints, Twist::Zero(), Twist::Zero(), Joints::Zero(), Joints::Zero(), in, 1.0) !=
@@ -146,7 +147,6 @@ bool SafetyLimiter::reset(const Eigen::Isometry3d& pose, double tS) {
     x_ = x;
     setpoint_ = poseAt(x);
     q_ = ik.joints;
-    toRest();
     lastT_ = tS;
     initialised_ = true;
     return true;
@@ -229,7 +229,7 @@ std::uint32_t SafetyLimiter::verify(const Twist& x, const Eigen::Isometry3d& pos
     if (!kinematics_.withinJointRange(q)) {
         bad |= bit(Reason::JointRange);
     }
-    if (!(kinematics_.condition(pose) <= kinematics_.geometry().maxCondition)) {
+    if (!(kinematics_.condition(pose, q) <= kinematics_.geometry().maxCondition)) {
         bad |= bit(Reason::Singular);
     }
     for (const int group : {0, 3}) {

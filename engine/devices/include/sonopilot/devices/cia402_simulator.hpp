@@ -48,7 +48,9 @@ public:
     /// Sets the encoder reading of a drive (for a drive that starts outside its range, say).
     void setPositionCounts(int drive, double counts);
 
-    // What the drives see, for tests.
+    // What the drives see, for tests: recorded only while recording is on (off by default, so that a
+    // simulator running for hours holds no growing log).
+    void setRecording(bool on) noexcept { recording_ = on; }
     struct Received {
         std::uint64_t syncCount = 0;  ///< SYNCs seen before this frame
         canid_t id = 0;
@@ -100,6 +102,7 @@ private:
     double lastSyncS_ = -1.0;
     bool sdoMuted_ = false;
     bool busOff_ = false;
+    bool recording_ = false;
 };
 
 }  // namespace sonopilot::devices

@@ -26,7 +26,7 @@ struct SimulatedCanBus {
 
     /// The self-check's status: enables the six simulated drives on a virtual clock and reports how long it
     /// took.
-    [[nodiscard]] static DeviceStatus probe();
+    [[nodiscard]] static DeviceStatus probe(const CanOpenSettings& settings = {});
 };
 
 /// The simulated bus as one robot device: the master's read and write, with the drives answering right after

@@ -43,9 +43,13 @@ public:
                                    double toleranceJoint = 1e-11, int maxIterations = 40) const;
     /// dq = J [v; w] at `probe`. Empty when the pose is unreachable or a leg is at a singular configuration.
     [[nodiscard]] std::optional<Jacobian> jacobian(const Eigen::Isometry3d& probe) const;
+    /// The same where the caller already solved `joints` = inverse(probe).joints (no second inverse).
+    [[nodiscard]] std::optional<Jacobian> jacobian(const Eigen::Isometry3d& probe,
+                                                   const Joints& joints) const;
     /// The condition number of the Jacobian with rotation scaled by the characteristic length (so that both
     /// halves are in mm); infinity when the Jacobian does not exist.
     [[nodiscard]] double condition(const Eigen::Isometry3d& probe) const;
+    [[nodiscard]] double condition(const Eigen::Isometry3d& probe, const Joints& joints) const;
     [[nodiscard]] bool withinJointRange(const Joints& joints) const;
 
 private:

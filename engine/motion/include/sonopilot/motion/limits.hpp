@@ -5,6 +5,7 @@
 // vector relative to the home orientation (within the 20 deg cone that rate is within 1% of the angular
 // velocity). Joint rates bound each actuator, in its unit: mm for 6-UPS legs, rad for 6-RUS cranks.
 
+#include "sonopilot/core/units.hpp"
 #include "sonopilot/motion/geometry.hpp"
 
 namespace sonopilot::config {
@@ -49,7 +50,7 @@ struct SafetyLimits {
     /// Targets are clamped this far inside the workspace and the cone, so that the rate limiter's small
     /// overshoot when it settles never reaches the hard limit.
     double marginMm = 0.5;
-    double marginRad = 0.00872664625997164788;  ///< 0.5 deg
+    double marginRad = units::degToRad(0.5);
 };
 
 /// The defaults for a mechanism (the joint rates differ in unit between UPS and RUS).
