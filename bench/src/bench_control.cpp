@@ -10,6 +10,7 @@
 #include "sonopilot/core/units.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
 #include "sonopilot/runtime/control_loop.hpp"
+#include "sonopilot/runtime/joints.hpp"
 
 namespace sonopilot::bench {
 namespace {
@@ -18,10 +19,7 @@ std::vector<Figure> runControl(const Options& options) {
     devices::SimulatedCanRobot robot;
     motion::SafetyLimiter limiter(motion::Kinematics(motion::makeGeometry({})),
                                   motion::defaultLimits(motion::Mechanism::Ups));
-    const auto home = limiter.kinematics().inverse(limiter.kinematics().home()).joints;
-    for (int d = 0; d < 6; ++d) {
-        robot.bus().drives->setPositionCounts(d, home[d] * 10000.0);
-    }
+    robot.placeAt(runtime::toArray(limiter.kinematics().inverse(limiter.kinematics().home()).joints));
     SteadyClock clock;
     runtime::ControlLoop loop(robot, limiter, clock, runtime::ControlSettings{});
     robot.enable(clock.nowS());  // before the thread starts: from then on only the loop touches the robot

@@ -9,6 +9,7 @@
 #include "sonopilot/core/latest.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
 #include "sonopilot/runtime/control_loop.hpp"
+#include "sonopilot/runtime/joints.hpp"
 
 using namespace sonopilot;
 using namespace sonopilot::runtime;
@@ -33,10 +34,7 @@ struct Rig {
 
     Rig() : loop(robot, limiter, clock, ControlSettings{.realtimePriority = false}) {
         // The drives start where the mechanism's home pose puts them.
-        const auto home = limiter.kinematics().inverse(limiter.kinematics().home()).joints;
-        for (int d = 0; d < 6; ++d) {
-            robot.bus().drives->setPositionCounts(d, home[d] * 10000.0);
-        }
+        robot.placeAt(runtime::toArray(limiter.kinematics().inverse(limiter.kinematics().home()).joints));
     }
 
     // One on-time cycle (woken `lateS` after its deadline).
@@ -88,11 +86,7 @@ private slots:
         QVERIFY(rig.loop.lastOutput().setpoint.isApprox(target, 1e-6));
         // The drives followed: forward kinematics of what they report is the target, to within the lag.
         const auto fb = rig.robot.read(rig.clock.t);
-        motion::Joints q;
-        for (int i = 0; i < 6; ++i) {
-            q[i] = fb.joints[static_cast<std::size_t>(i)];
-        }
-        const auto fk = rig.limiter.kinematics().forward(q, target);
+        const auto fk = rig.limiter.kinematics().forward(toJoints(fb.joints), target);
         QCOMPARE(fk.status, motion::FkStatus::Ok);
         QVERIFY((fk.probe.translation() - target.translation()).norm() < 0.01);
     }

@@ -238,6 +238,33 @@ const Schema& Schema::builtin() {
                .type = T::Bool,
                .defaultValue = true,
                .description = "Run the control thread at SCHED_FIFO with locked memory where permitted."});
+        s.add({.key = "devices.joystick.deadband",
+               .type = T::Number,
+               .defaultValue = 0.1,
+               .min = 0.0,
+               .max = 0.9,
+               .description = "Joystick axis deadband, as a fraction of full travel; beyond it the travel is "
+                              "rescaled from zero."});
+        s.add({.key = "devices.joystick.max_speed_mm_s",
+               .type = T::Number,
+               .defaultValue = 10.0,
+               .min = 0.1,
+               .max = 50.0,
+               .description = "Probe speed at full joystick travel."});
+        s.add({.key = "devices.joystick.max_angular_deg_s",
+               .type = T::Number,
+               .defaultValue = 10.0,
+               .min = 0.1,
+               .max = 30.0,
+               .description = "Probe rotation speed at full joystick travel."});
+        s.add({.key = "devices.joystick.deadman_button",
+               .type = T::Integer,
+               .defaultValue = 0,
+               .min = 0,
+               .max = 31,
+               .description =
+                   "Dead-man button of a plain joystick, held for any motion (a game controller uses "
+                   "A)."});
         s.add({.key = "ultrasound.roi",
                .type = T::String,
                .defaultValue = "auto",

@@ -120,6 +120,12 @@ Eigen::Isometry3d SafetyLimiter::poseAt(const Twist& coordinates) const {
     return applyTwist(home_, coordinates);
 }
 
+Eigen::Isometry3d SafetyLimiter::clampedTarget(const Eigen::Isometry3d& target) const {
+    Twist x = coordinates(target);
+    (void)clampTarget(x);
+    return poseAt(x);
+}
+
 void SafetyLimiter::toRest() {
     v_.setZero();
     a_.setZero();

@@ -9,27 +9,12 @@
 
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/log.hpp"
+#include "sonopilot/runtime/joints.hpp"
 
 namespace sonopilot::runtime {
 namespace {
 
 constexpr log::Category kLog{"control"};
-
-devices::JointArray toArray(const motion::Joints& q) {
-    devices::JointArray a{};
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        a[i] = q[static_cast<Eigen::Index>(i)];
-    }
-    return a;
-}
-
-motion::Joints toJoints(const devices::JointArray& a) {
-    motion::Joints q;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        q[static_cast<Eigen::Index>(i)] = a[i];
-    }
-    return q;
-}
 
 // SCHED_FIFO and locked memory where permitted; otherwise one line in the log, and the loop carries on.
 void raisePriority() {
@@ -117,31 +102,11 @@ double ControlLoop::runCycle(double deadlineS, double wokeS) {
                          wokeS);
         stats_.robot = devices::RobotState::QuickStopped;
     } else if (fb.state == devices::RobotState::Enabled) {
-        if (auto newest = targets_.take()) {
-            target_ = newest;
-        }
-        if (!limiter_.initialised()) {
-            // Start from where the drives are, at rest, holding this cycle; the target is what is asked from
-            // now on.
-            const auto fk = limiter_.kinematics().forward(toJoints(fb.joints), limiter_.kinematics().home());
-            if (fk.status != motion::FkStatus::Ok || !limiter_.reset(fk.probe, wokeS)) {
-                robot_.quickStop("the drives' pose is outside the limits or cannot be solved", wokeS);
-            } else {
-                (void)robot_.write(fb.joints, wokeS);
-            }
-            target_.reset();
-        } else {
-            motion::LimiterInput in{.tS = wokeS, .target = target_ ? target_->probe : limiter_.setpoint()};
-            in.measured = toJoints(fb.joints);
-            last_ = limiter_.limit(in);
-            if (last_.verdict == motion::Verdict::Rejected) {
-                ++stats_.limiterRejections;
-                stats_.lastRejection = last_.rejectedFor;
-            }
-            (void)robot_.write(toArray(last_.joints), wokeS);
-        }
+        moveEnabled(fb, wokeS);
     } else {
         // Not enabled (or enabling): no limited motion; the drives hold where they are.
+        jogPose_.reset();
+        stats_.manual = false;
         limiter_.setSkinContact(std::nullopt);
         limiter_.release();
         (void)robot_.write(fb.joints, wokeS);
@@ -156,6 +121,79 @@ double ControlLoop::runCycle(double deadlineS, double wokeS) {
         next += std::ceil((wokeS - next) / settings_.periodS + 1e-9) * settings_.periodS;
     }
     return next;
+}
+
+Eigen::Isometry3d ControlLoop::jogTarget(const JogCommand& jog) {
+    // The jog target moves at the commanded velocity in the probe frame; the limiter follows it. It is kept
+    // inside the limits and within a short lead of the setpoint, so that pushing against a limit does not
+    // wind it up: reversing responds at once.
+    constexpr double kLeadMm = 2.0;
+    constexpr double kLeadRad = 0.05;
+    const Eigen::Isometry3d& setpoint = limiter_.setpoint();
+    Eigen::Isometry3d pose = jogPose_.value_or(setpoint);
+    const double dt = settings_.periodS;
+    motion::Twist twist;
+    for (int i = 0; i < 3; ++i) {
+        twist[i] = jog.velocity[static_cast<std::size_t>(i)] * dt;
+        twist[i + 3] = jog.velocity[static_cast<std::size_t>(i + 3)] * dt;
+    }
+    twist.head<3>() = pose.linear() * twist.head<3>();  // probe frame to base frame
+    twist.tail<3>() = pose.linear() * twist.tail<3>();
+    pose = limiter_.clampedTarget(motion::applyTwist(pose, twist));
+    motion::Twist lead = motion::twistBetween(setpoint, pose);
+    const double mm = lead.head<3>().norm();
+    const double rad = lead.tail<3>().norm();
+    if (mm > kLeadMm) {
+        lead.head<3>() *= kLeadMm / mm;
+    }
+    if (rad > kLeadRad) {
+        lead.tail<3>() *= kLeadRad / rad;
+    }
+    jogPose_ = motion::applyTwist(setpoint, lead);
+    return *jogPose_;
+}
+
+void ControlLoop::moveEnabled(const devices::RobotFeedback& fb, double nowS) {
+    if (auto newest = targets_.take()) {
+        target_ = newest;
+    }
+    if (auto newest = jogs_.take()) {
+        jog_ = newest;
+    }
+    if (!limiter_.initialised()) {
+        // Start from where the drives are, at rest, holding this cycle; the target is what is asked from now
+        // on.
+        const auto fk = limiter_.kinematics().forward(toJoints(fb.joints), limiter_.kinematics().home());
+        if (fk.status != motion::FkStatus::Ok || !limiter_.reset(fk.probe, nowS)) {
+            robot_.quickStop("the drives' pose is outside the limits or cannot be solved", nowS);
+        } else {
+            (void)robot_.write(fb.joints, nowS);
+        }
+        target_.reset();
+        return;
+    }
+    const bool manual = jog_ && jog_->deadman && nowS - jog_->stampS <= settings_.jogTimeoutS;
+    if (manual) {
+        stats_.manual = true;
+        const Eigen::Isometry3d target = jogTarget(*jog_);
+        last_ = limiter_.limit({.tS = nowS, .target = target, .measured = toJoints(fb.joints)});
+    } else if (stats_.manual) {
+        // Dead-man released, or the joystick went silent: stop in this cycle, and forget the sequence's old
+        // target (the sequence must ask again).
+        stats_.manual = false;
+        jogPose_.reset();
+        target_.reset();
+        last_ = limiter_.hold(nowS);
+    } else {
+        motion::LimiterInput in{.tS = nowS, .target = target_ ? target_->probe : limiter_.setpoint()};
+        in.measured = toJoints(fb.joints);
+        last_ = limiter_.limit(in);
+    }
+    if (last_.verdict == motion::Verdict::Rejected) {
+        ++stats_.limiterRejections;
+        stats_.lastRejection = last_.rejectedFor;
+    }
+    (void)robot_.write(toArray(last_.joints), nowS);
 }
 
 void ControlLoop::run(const std::stop_token& stop) {

@@ -34,7 +34,14 @@ struct SimulatedCanBus {
 class SimulatedCanRobot final : public RobotDrives {
 public:
     explicit SimulatedCanRobot(const CanOpenSettings& settings = {}, DriveModel model = {})
-        : bus_(SimulatedCanBus::make(settings, model)) {}
+        : bus_(SimulatedCanBus::make(settings, model)), countsPerUnit_(settings.countsPerUnit) {}
+
+    /// Puts the simulated drives' encoders at these joint values (mm or rad), as if the robot stood there.
+    void placeAt(const JointArray& joints) {
+        for (std::size_t d = 0; d < joints.size(); ++d) {
+            bus_.drives->setPositionCounts(static_cast<int>(d), joints[d] * countsPerUnit_);
+        }
+    }
 
     [[nodiscard]] std::string backend() const override { return "canopen-sim"; }
     void enable(double nowS) override {
@@ -55,6 +62,7 @@ public:
 
 private:
     SimulatedCanBus bus_;
+    double countsPerUnit_;
 };
 
 }  // namespace sonopilot::devices

@@ -104,6 +104,8 @@ public:
     [[nodiscard]] const Kinematics& kinematics() const noexcept { return kinematics_; }
     [[nodiscard]] const Eigen::Isometry3d& setpoint() const noexcept { return setpoint_; }
 
+    /// Where a target would be clamped to (workspace, cone, indentation), before rate limiting.
+    [[nodiscard]] Eigen::Isometry3d clampedTarget(const Eigen::Isometry3d& target) const;
     /// The pose's coordinates the limits act on: position minus the home position (mm), and the rotation
     /// vector from the home orientation (rad).
     [[nodiscard]] Twist coordinates(const Eigen::Isometry3d& pose) const;

@@ -18,6 +18,7 @@
 
 #include "sonopilot/core/clock.hpp"
 #include "sonopilot/core/latest.hpp"
+#include "sonopilot/devices/joystick.hpp"
 #include "sonopilot/devices/robot.hpp"
 #include "sonopilot/motion/safety_limiter.hpp"
 
@@ -31,11 +32,19 @@ struct ControlSettings {
     double periodS = 0.005;
     int maxConsecutiveMisses = 4;
     bool realtimePriority = true;  ///< try SCHED_FIFO and mlockall
+    double jogTimeoutS = 0.1;      ///< a joystick command older than this counts as the dead-man released
 };
 [[nodiscard]] ControlSettings controlSettingsFromConfig(const config::Config& config);
 
 struct MotionTarget {
     Eigen::Isometry3d probe = Eigen::Isometry3d::Identity();  ///< T_base_probe
+    double stampS = 0.0;
+};
+
+/// The operator's joystick: a probe-frame velocity while the dead-man button is held.
+struct JogCommand {
+    devices::ProbeVelocity velocity{};
+    bool deadman = false;
     double stampS = 0.0;
 };
 
@@ -63,6 +72,7 @@ struct ControlStats {
     std::uint32_t lastRejection = 0;  ///< motion::Reason bits of the newest rejection
     devices::RobotState robot = devices::RobotState::Disabled;
     bool stoppedByOverrun = false;
+    bool manual = false;  ///< the joystick has the robot
 };
 
 class ControlLoop {
@@ -77,6 +87,10 @@ public:
 
     /// Any thread: the newest target. Applied from the next cycle on.
     void setTarget(const MotionTarget& target) { targets_.publish(target); }
+    /// The joystick's thread: the newest jog. While its dead-man is held and it is fresh, the joystick takes
+    /// over at once; when released (or stale) the setpoint stops in that cycle and the sequence's target is
+    /// dropped.
+    void setJog(const JogCommand& jog) { jogs_.publish(jog); }
 
     /// One cycle, woken at clock time `wokeS` for the deadline `deadlineS`. Returns the next deadline.
     double runCycle(double deadlineS, double wokeS);
@@ -92,6 +106,8 @@ public:
 
 private:
     void run(const std::stop_token& stop);
+    void moveEnabled(const devices::RobotFeedback& fb, double nowS);
+    [[nodiscard]] Eigen::Isometry3d jogTarget(const JogCommand& jog);
 
     devices::RobotDrives& robot_;
     motion::SafetyLimiter& limiter_;
@@ -99,6 +115,9 @@ private:
     ControlSettings settings_;
     LatestValue<MotionTarget> targets_;
     std::optional<MotionTarget> target_;
+    LatestValue<JogCommand> jogs_;
+    std::optional<JogCommand> jog_;
+    std::optional<Eigen::Isometry3d> jogPose_;  ///< the integrated jog target, while manual
     motion::LimiterOutput last_;
     JitterStats jitter_;
     ControlStats stats_;
