@@ -9,6 +9,7 @@
 #include <linux/can/error.h>
 
 #include "sonopilot/core/config.hpp"
+#include "sonopilot/core/errors.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
 
 using namespace sonopilot::devices;
@@ -107,6 +108,28 @@ private slots:
         CanOpenSettings deaf = s;
         deaf.heartbeatTimeoutS = 0.01;  // shorter than the drives' 25 ms heartbeat period
         QCOMPARE(SimulatedCanBus::probe(deaf).state, DeviceState::Unavailable);
+    }
+
+    void theConfigurationChoosesTheRobot() {
+        sonopilot::config::Config c;
+        const auto simulated = makeRobotDrives(c);  // the default
+        QCOMPARE(simulated->backend(), std::string("canopen-sim"));
+        simulated->enable(0.0);
+        RobotFeedback fb;
+        for (double t = 0.005; t < 1.0 && fb.state != RobotState::Enabled; t += 0.005) {
+            fb = simulated->read(t);
+            (void)simulated->write(fb.joints, t);
+        }
+        QCOMPARE(fb.state, RobotState::Enabled);
+        c.set("devices.robot.backend=socketcan");
+        c.set("devices.robot.can_interface=sonopilot-no1");
+        try {
+            (void)makeRobotDrives(c);
+            QFAIL("opening a missing CAN interface must fail");
+        } catch (const sonopilot::DeviceError& e) {
+            QVERIFY2(std::string(e.what()).find("sonopilot-no1") != std::string::npos, e.what());
+            QVERIFY2(std::string(e.what()).find("errno") != std::string::npos, e.what());
+        }
     }
 
     void startsUpToOperationEnabled() {

@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "sonopilot/core/config.hpp"
 #include "sonopilot/core/errors.hpp"
 
 namespace sonopilot::devices {
@@ -59,6 +60,15 @@ DeviceStatus SimulatedCanBus::probe(const CanOpenSettings& settings) {
         status.detail = e.what();
     }
     return status;
+}
+
+std::unique_ptr<RobotDrives> makeRobotDrives(const config::Config& config) {
+    const CanOpenSettings settings = canOpenSettingsFromConfig(config);
+    if (config.getString("devices.robot.backend") == "socketcan") {
+        return std::make_unique<CanOpenMaster>(
+            SocketCanTransport::open(config.getString("devices.robot.can_interface")), settings);
+    }
+    return std::make_unique<SimulatedCanRobot>(settings);
 }
 
 }  // namespace sonopilot::devices

@@ -65,4 +65,9 @@ private:
     double countsPerUnit_;
 };
 
+/// The robot the configuration chooses (`devices.robot.backend`): the simulated CANopen path, or CANopen
+/// drives on the SocketCAN interface `devices.robot.can_interface`. Throws DeviceError naming the interface
+/// and the OS error when that interface cannot be opened.
+[[nodiscard]] std::unique_ptr<RobotDrives> makeRobotDrives(const config::Config& config);
+
 }  // namespace sonopilot::devices
