@@ -52,4 +52,5 @@ sonopilot_test(test_motion_limiter SOURCES unit/test_motion_limiter.cpp LIBS Son
 target_compile_options(test_motion_limiter PRIVATE $<$<CONFIG:Debug>:-O2>)  # as the motion library, for Eigen
 sonopilot_test(test_canopen SOURCES unit/test_canopen.cpp LIBS Sonopilot::Devices LABELS unit engine)
 sonopilot_test(test_control_loop SOURCES unit/test_control_loop.cpp LIBS Sonopilot::Runtime LABELS unit engine)
+sonopilot_test(test_sim_plant SOURCES unit/test_sim_plant.cpp LIBS Sonopilot::Runtime Sonopilot::Sim LABELS unit engine)
 sonopilot_test(test_joystick SOURCES unit/test_joystick.cpp LIBS Sonopilot::Runtime SDL2::SDL2 LABELS unit engine)

@@ -34,27 +34,27 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="23"/>
+        <location filename="../app/cli/bench_command.cpp" line="24"/>
         <source>s</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="23"/>
+        <location filename="../app/cli/bench_command.cpp" line="24"/>
         <source>Length of timed loops (default: the benchmark&apos;s own, see --list).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="35"/>
+        <location filename="../app/cli/bench_command.cpp" line="36"/>
         <source>give exactly one benchmark name, or --list</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="39"/>
+        <location filename="../app/cli/bench_command.cpp" line="40"/>
         <source>unknown benchmark &apos;%1&apos;</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="46"/>
+        <location filename="../app/cli/bench_command.cpp" line="47"/>
         <source>--seconds: &apos;%1&apos; is not a duration in (0, 3600]</source>
         <translation type="unfinished"></translation>
     </message>
@@ -269,89 +269,104 @@
 <context>
     <name>SimulateCommand</name>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="32"/>
+        <location filename="../app/cli/simulate_command.cpp" line="33"/>
         <source>what</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
         <source>Number of subjects (1-100000).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
         <source>N</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <location filename="../app/cli/simulate_command.cpp" line="39"/>
         <source>Random seed (non-negative integer).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <location filename="../app/cli/simulate_command.cpp" line="39"/>
         <source>S</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="39"/>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
         <source>Cohort file to write.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="39"/>
-        <location filename="../app/cli/simulate_command.cpp" line="41"/>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <location filename="../app/cli/simulate_command.cpp" line="42"/>
         <source>file</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
         <source>Draw from the tails and add confounders and motion events.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="41"/>
+        <location filename="../app/cli/simulate_command.cpp" line="42"/>
         <source>Subject or cohort file (frame: its first subject).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="43"/>
+        <location filename="../app/cli/simulate_command.cpp" line="44"/>
         <source>Probe pose x,y,z,rx,ry,rz in mm and degrees, patient frame (default: over the CCA, normal to the skin, just touching).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="45"/>
-        <location filename="../app/cli/simulate_command.cpp" line="49"/>
+        <location filename="../app/cli/simulate_command.cpp" line="46"/>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
         <source>pose</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="46"/>
+        <location filename="../app/cli/simulate_command.cpp" line="47"/>
         <source>Time in seconds (pulsation, breathing, motion events).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="46"/>
+        <location filename="../app/cli/simulate_command.cpp" line="47"/>
         <source>s</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="52"/>
+        <location filename="../app/cli/simulate_command.cpp" line="53"/>
         <source>rgbd: frames to write at 30 frames/s (1-10000).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="66"/>
+        <location filename="../app/cli/simulate_command.cpp" line="54"/>
+        <source>rgbd: lying (a ceiling camera) or sitting (a tripod camera).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="55"/>
+        <source>posture</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="56"/>
+        <source>rgbd: other people crossing the scene (0-4).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="71"/>
         <source>say what to simulate: cohort, frame, sweep or rgbd</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="166"/>
+        <location filename="../app/cli/simulate_command.cpp" line="176"/>
         <source>wrote %1 RGB-D frames to %2</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="199"/>
+        <location filename="../app/cli/simulate_command.cpp" line="209"/>
         <source>rendered a strip of %1 frames: %2</source>
         <translation type="unfinished"></translation>
     </message>
@@ -361,43 +376,44 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="79"/>
+        <location filename="../app/cli/simulate_command.cpp" line="84"/>
         <source>--out FILE is required</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="49"/>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
         <source>sweep: the last pose x,y,z,rx,ry,rz (the first is --probe).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="28"/>
+        <location filename="../app/cli/simulate_command.cpp" line="29"/>
         <source>Virtual patients: write a cohort of subjects, or render B-mode frames.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="33"/>
+        <location filename="../app/cli/simulate_command.cpp" line="34"/>
         <source>cohort: draw subjects from the physiological ranges; frame: render one B-mode frame; sweep: a strip of frames along a path.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="36"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
         <source>cohort|frame|sweep</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="50"/>
+        <location filename="../app/cli/simulate_command.cpp" line="51"/>
         <source>sweep: frames along the path (2-64).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="50"/>
-        <location filename="../app/cli/simulate_command.cpp" line="52"/>
+        <location filename="../app/cli/simulate_command.cpp" line="51"/>
+        <location filename="../app/cli/simulate_command.cpp" line="53"/>
+        <location filename="../app/cli/simulate_command.cpp" line="56"/>
         <source>n</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="91"/>
+        <location filename="../app/cli/simulate_command.cpp" line="96"/>
         <source>wrote %1 subjects to %2</source>
         <translation type="unfinished"></translation>
     </message>

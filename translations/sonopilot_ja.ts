@@ -34,27 +34,27 @@
         <translation>結果を 1 つの JSON オブジェクトとして表示します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="23"/>
+        <location filename="../app/cli/bench_command.cpp" line="24"/>
         <source>s</source>
         <translation>秒</translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="23"/>
+        <location filename="../app/cli/bench_command.cpp" line="24"/>
         <source>Length of timed loops (default: the benchmark&apos;s own, see --list).</source>
         <translation>計時ループの長さ（既定値: ベンチマークごとの値、--list を参照）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="35"/>
+        <location filename="../app/cli/bench_command.cpp" line="36"/>
         <source>give exactly one benchmark name, or --list</source>
         <translation>ベンチマーク名を 1 つだけ指定するか、--list を指定してください</translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="39"/>
+        <location filename="../app/cli/bench_command.cpp" line="40"/>
         <source>unknown benchmark &apos;%1&apos;</source>
         <translation>不明なベンチマーク &apos;%1&apos;</translation>
     </message>
     <message>
-        <location filename="../app/cli/bench_command.cpp" line="46"/>
+        <location filename="../app/cli/bench_command.cpp" line="47"/>
         <source>--seconds: &apos;%1&apos; is not a duration in (0, 3600]</source>
         <translation>--seconds: &apos;%1&apos; は (0, 3600] の範囲の時間ではありません</translation>
     </message>
@@ -269,89 +269,104 @@
 <context>
     <name>SimulateCommand</name>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="32"/>
+        <location filename="../app/cli/simulate_command.cpp" line="33"/>
         <source>what</source>
         <translation>対象</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
         <source>Number of subjects (1-100000).</source>
         <translation>被験者数（1〜100000）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="37"/>
+        <location filename="../app/cli/simulate_command.cpp" line="38"/>
         <source>N</source>
         <translation>N</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <location filename="../app/cli/simulate_command.cpp" line="39"/>
         <source>Random seed (non-negative integer).</source>
         <translation>乱数シード（0 以上の整数）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="38"/>
+        <location filename="../app/cli/simulate_command.cpp" line="39"/>
         <source>S</source>
         <translation>S</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="39"/>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
         <source>Cohort file to write.</source>
         <translation>書き出すコホートファイル。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="39"/>
-        <location filename="../app/cli/simulate_command.cpp" line="41"/>
+        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <location filename="../app/cli/simulate_command.cpp" line="42"/>
         <source>file</source>
         <translation>ファイル</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="40"/>
+        <location filename="../app/cli/simulate_command.cpp" line="41"/>
         <source>Draw from the tails and add confounders and motion events.</source>
         <translation>分布の裾から生成し、紛らわしい構造と動きのイベントを加えます。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="41"/>
+        <location filename="../app/cli/simulate_command.cpp" line="42"/>
         <source>Subject or cohort file (frame: its first subject).</source>
         <translation>被験者またはコホートのファイル（frame: 最初の被験者）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="43"/>
+        <location filename="../app/cli/simulate_command.cpp" line="44"/>
         <source>Probe pose x,y,z,rx,ry,rz in mm and degrees, patient frame (default: over the CCA, normal to the skin, just touching).</source>
         <translation>プローブ姿勢 x,y,z,rx,ry,rz（mm と度、患者座標系。既定値: 総頸動脈の上で皮膚に垂直、接触した状態）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="45"/>
-        <location filename="../app/cli/simulate_command.cpp" line="49"/>
+        <location filename="../app/cli/simulate_command.cpp" line="46"/>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
         <source>pose</source>
         <translation>姿勢</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="46"/>
+        <location filename="../app/cli/simulate_command.cpp" line="47"/>
         <source>Time in seconds (pulsation, breathing, motion events).</source>
         <translation>時刻（秒。拍動、呼吸、動きのイベント）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="46"/>
+        <location filename="../app/cli/simulate_command.cpp" line="47"/>
         <source>s</source>
         <translation>秒</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="52"/>
+        <location filename="../app/cli/simulate_command.cpp" line="53"/>
         <source>rgbd: frames to write at 30 frames/s (1-10000).</source>
         <translation>rgbd: 書き出すフレーム数（30 フレーム/秒、1〜10000）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="66"/>
+        <location filename="../app/cli/simulate_command.cpp" line="54"/>
+        <source>rgbd: lying (a ceiling camera) or sitting (a tripod camera).</source>
+        <translation>rgbd: 仰臥位（天井カメラ）または座位（三脚カメラ）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="55"/>
+        <source>posture</source>
+        <translation>姿勢</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="56"/>
+        <source>rgbd: other people crossing the scene (0-4).</source>
+        <translation>rgbd: シーンを横切る他の人の数（0〜4）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/simulate_command.cpp" line="71"/>
         <source>say what to simulate: cohort, frame, sweep or rgbd</source>
         <translation>シミュレーション対象を指定してください: cohort、frame、sweep、rgbd のいずれか</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="166"/>
+        <location filename="../app/cli/simulate_command.cpp" line="176"/>
         <source>wrote %1 RGB-D frames to %2</source>
         <translation>%1 枚の RGB-D フレームを %2 に書き出しました</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="199"/>
+        <location filename="../app/cli/simulate_command.cpp" line="209"/>
         <source>rendered a strip of %1 frames: %2</source>
         <translation>%1 枚の画像を帯状に描画しました: %2</translation>
     </message>
@@ -361,43 +376,44 @@
         <translation>%1 を描画しました: 接触 %2%、押し込み %3 mm、断面は総頸動脈の軸から %4 mm</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="79"/>
+        <location filename="../app/cli/simulate_command.cpp" line="84"/>
         <source>--out FILE is required</source>
         <translation>--out FILE が必要です</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="49"/>
+        <location filename="../app/cli/simulate_command.cpp" line="50"/>
         <source>sweep: the last pose x,y,z,rx,ry,rz (the first is --probe).</source>
         <translation>sweep: 最後の姿勢 x,y,z,rx,ry,rz（最初は --probe）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="28"/>
+        <location filename="../app/cli/simulate_command.cpp" line="29"/>
         <source>Virtual patients: write a cohort of subjects, or render B-mode frames.</source>
         <translation>仮想患者: 被験者のコホートを書き出すか、B モード画像を描画します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="33"/>
+        <location filename="../app/cli/simulate_command.cpp" line="34"/>
         <source>cohort: draw subjects from the physiological ranges; frame: render one B-mode frame; sweep: a strip of frames along a path.</source>
         <translation>cohort: 生理学的範囲から被験者を生成します。frame: B モード画像を 1 枚描画します。sweep: 経路に沿った画像の帯。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="36"/>
+        <location filename="../app/cli/simulate_command.cpp" line="37"/>
         <source>cohort|frame|sweep</source>
         <translation>cohort|frame|sweep</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="50"/>
+        <location filename="../app/cli/simulate_command.cpp" line="51"/>
         <source>sweep: frames along the path (2-64).</source>
         <translation>sweep: 経路に沿った画像の枚数（2〜64）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="50"/>
-        <location filename="../app/cli/simulate_command.cpp" line="52"/>
+        <location filename="../app/cli/simulate_command.cpp" line="51"/>
+        <location filename="../app/cli/simulate_command.cpp" line="53"/>
+        <location filename="../app/cli/simulate_command.cpp" line="56"/>
         <source>n</source>
         <translation>n</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="91"/>
+        <location filename="../app/cli/simulate_command.cpp" line="96"/>
         <source>wrote %1 subjects to %2</source>
         <translation>%1 人の被験者を %2 に書き出しました</translation>
     </message>

@@ -51,6 +51,10 @@ public:
         parser.addOption({"steps", tr("sweep: frames along the path (2-64)."), tr("n"), QStringLiteral("8")});
         parser.addOption(
             {"frames", tr("rgbd: frames to write at 30 frames/s (1-10000)."), tr("n"), QStringLiteral("30")});
+        parser.addOption({"posture", tr("rgbd: lying (a ceiling camera) or sitting (a tripod camera)."),
+                          tr("posture"), QStringLiteral("lying")});
+        parser.addOption(
+            {"walkers", tr("rgbd: other people crossing the scene (0-4)."), tr("n"), QStringLiteral("1")});
     }
 
     ExitCode run(const QCommandLineParser& parser, const QStringList& args, Context& context) override {
@@ -157,7 +161,17 @@ private:
         if (!ok || frames < 1 || frames > 10000) {
             throw UsageError("--frames: '" + parser.value("frames").toStdString() + "' is not in [1, 10000]");
         }
-        sim::RgbdScene scene(subject);
+        const QString posture = parser.value("posture");
+        if (posture != QLatin1String("lying") && posture != QLatin1String("sitting")) {
+            throw UsageError("--posture: '" + posture.toStdString() + "' is not lying or sitting");
+        }
+        const int walkers = parser.value("walkers").toInt(&ok);
+        if (!ok || walkers < 0 || walkers > 4) {
+            throw UsageError("--walkers: '" + parser.value("walkers").toStdString() + "' is not in [0, 4]");
+        }
+        sim::RgbdScene scene(subject, {.walkers = walkers,
+                                       .posture = posture == QLatin1String("sitting") ? sim::Posture::Sitting
+                                                                                      : sim::Posture::Lying});
         sim::writeTum(scene, frames, 30.0, parser.value("out").toStdString());
         context.out << tr("wrote %1 RGB-D frames to %2").arg(frames).arg(parser.value("out")) << "\n";
         return ExitCode::Ok;

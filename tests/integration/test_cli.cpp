@@ -212,7 +212,7 @@ private slots:
         const auto r = run({"selfcheck", "--json"});
         QCOMPARE(r.code, 0);
         const auto lines = r.out.trimmed().split('\n');
-        QCOMPARE(lines.size(), 5);
+        QCOMPARE(lines.size(), 6);
         for (const auto& line : lines) {
             const auto j = nlohmann::json::parse(line.toStdString());
             for (const char* key : {"role", "backend", "selected", "state", "detail"}) {

@@ -10,19 +10,14 @@
 #include "sonopilot/devices/simulated_can_bus.hpp"
 #include "sonopilot/runtime/control_loop.hpp"
 #include "sonopilot/runtime/joints.hpp"
+#include "support/scripted_clock.hpp"
 
 using namespace sonopilot;
 using namespace sonopilot::runtime;
 
 namespace {
 
-// Never used to sleep: the tests call runCycle with the times they script.
-class ScriptedClock final : public Clock {
-public:
-    double nowS() override { return t; }
-    void sleepUntil(double deadlineS) override { t = std::max(t, deadlineS); }
-    double t = 0.0;
-};
+using test::ScriptedClock;
 
 struct Rig {
     devices::SimulatedCanRobot robot;

@@ -208,16 +208,18 @@ private slots:
         config.set("devices.robot.backend=socketcan");
         config.set("devices.robot.can_interface=sonopilot-no0");
         const auto statuses = selfCheck(config);
-        QCOMPARE(statuses.size(), 4U);
+        QCOMPARE(statuses.size(), 5U);
         QStringList roles;
         for (const auto& s : statuses) {
             roles << QString::fromStdString(s.role);
             QVERIFY(!s.detail.empty());
         }
-        QCOMPARE(roles, QStringList({"ultrasound", "robot", "robot", "joystick"}));
-        // The configuration selects the folder, the SocketCAN bus (not the simulated one) and the joystick.
+        QCOMPARE(roles, QStringList({"ultrasound", "robot", "robot", "robot", "joystick"}));
+        // The configuration selects the folder, the SocketCAN bus (not the simulated ones) and the joystick.
         QVERIFY(statuses[0].selected && !statuses[1].selected && statuses[2].selected &&
-                statuses[3].selected);
+                !statuses[3].selected && statuses[4].selected);
+        QCOMPARE(statuses[3].backend, std::string("sim"));
+        QCOMPARE(statuses[3].state, DeviceState::Ready);
         QCOMPARE(statuses[0].state, DeviceState::Ready);
         QCOMPARE(statuses[1].state, DeviceState::Ready);  // the simulated drives enable
         QCOMPARE(statuses[2].state, DeviceState::Unavailable);

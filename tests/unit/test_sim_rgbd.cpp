@@ -9,6 +9,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "sonopilot/core/errors.hpp"
+#include "sonopilot/devices/tum_rgbd_source.hpp"
 #include "sonopilot/sim/rgbd.hpp"
 
 using namespace sonopilot::sim;
@@ -37,8 +39,21 @@ class TestSimRgbd : public QObject {
     Q_OBJECT
 
 private slots:
+    void groundTruthAgreesWithThePixels_data() {
+        QTest::addColumn<int>("posture");
+        QTest::addColumn<double>("neckRadiusMm");
+        QTest::newRow("lying") << static_cast<int>(Posture::Lying) << 58.0;
+        QTest::newRow("sitting") << static_cast<int>(Posture::Sitting) << 58.0;
+        QTest::newRow("lying, slim") << static_cast<int>(Posture::Lying) << 48.0;
+        QTest::newRow("sitting, broad") << static_cast<int>(Posture::Sitting) << 70.0;
+    }
     void groundTruthAgreesWithThePixels() {
-        RgbdScene scene(Subject{}, SceneSpec{.walkers = 0}, halfCamera());
+        QFETCH(int, posture);
+        QFETCH(double, neckRadiusMm);
+        Subject subject;
+        subject.neckRadiusMm = neckRadiusMm;
+        RgbdScene scene(subject, SceneSpec{.walkers = 0, .posture = static_cast<Posture>(posture)},
+                        halfCamera());
         const auto& f = scene.render(0.0);
         QCOMPARE(f.colour.type(), CV_8UC3);
         QCOMPARE(f.depthMm.type(), CV_16UC1);
@@ -60,10 +75,36 @@ private slots:
         QVERIFY(patient.box.contains(
             cv::Point(static_cast<int>(patient.nosePx.x), static_cast<int>(patient.nosePx.y))));
         QVERIFY(patient.shouldersPx[0].x >= 0.0 && patient.shouldersPx[1].x >= 0.0);
-        QVERIFY((patient.shouldersPx[0].y - patient.nosePx.y) *
-                    (patient.shouldersPx[1].y - patient.nosePx.y) <
-                0.0);
+        const cv::Point2d mid = 0.5 * (patient.shouldersPx[0] + patient.shouldersPx[1]);
+        const cv::Point2d axis = patient.nosePx - mid;  // the body's long axis in the image
+        const auto side = [&](const cv::Point2d& p) { return axis.cross(p - mid); };
+        QVERIFY(side(patient.shouldersPx[0]) * side(patient.shouldersPx[1]) < 0.0);
         QVERIFY(f.postureOk);
+    }
+
+    void bodySizeVariesWithTheSubject() {
+        // Girth follows the neck; height is drawn from the seed, within adult stature's spread.
+        Subject slim;
+        slim.neckRadiusMm = 48.0;
+        Subject broad;
+        broad.neckRadiusMm = 70.0;
+        QVERIFY(bodySizeOf(broad).girth > 1.15 * bodySizeOf(slim).girth);
+        std::vector<double> heights;
+        for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+            Subject s;
+            s.seed = seed;
+            heights.push_back(bodySizeOf(s).height);
+            QVERIFY(heights.back() >= 0.9 && heights.back() <= 1.1);
+        }
+        QVERIFY(*std::max_element(heights.begin(), heights.end()) -
+                    *std::min_element(heights.begin(), heights.end()) >
+                0.1);
+        // And the camera sees it: the broad patient covers more pixels.
+        const auto pixels = [](const Subject& s) {
+            RgbdScene scene(s, SceneSpec{.walkers = 0, .lightChanges = false}, halfCamera());
+            return scene.render(0.0).persons.front().box.area();
+        };
+        QVERIFY(pixels(broad) > pixels(slim));
     }
 
     void depthNoiseGrowsWithDistanceAndHasHoles() {
@@ -168,6 +209,57 @@ private slots:
             QCOMPARE(j["persons"][0]["box"].size(), 4U);
         }
         QCOMPARE(lines, 3);
+    }
+
+    void tumRecordingReplaysAsASource() {
+        QTemporaryDir dir;
+        RgbdScene scene(Subject{}, SceneSpec{.walkers = 0}, halfCamera());
+        writeTum(scene, 3, 30.0, dir.path().toStdString());
+        SimRgbdSource live(Subject{}, SceneSpec{.walkers = 0}, halfCamera(), 30.0);
+        sonopilot::devices::TumRgbdSource replay(dir.path().toStdString(), live.intrinsics());
+        QCOMPARE(replay.size(), 3U);
+        QCOMPARE(replay.backend(), std::string_view("tum"));
+        for (int i = 0; i < 3; ++i) {
+            const auto a = live.next();
+            const auto b = replay.next();
+            QCOMPARE(b.status, sonopilot::devices::ReadStatus::Ok);
+            QVERIFY(std::abs(b.frame.tS - a.frame.tS) < 1e-6);  // the file names keep microseconds
+            QCOMPARE(cv::norm(a.frame.colour, b.frame.colour, cv::NORM_INF), 0.0);
+            QCOMPARE(cv::norm(a.frame.depthMm, b.frame.depthMm, cv::NORM_INF), 0.0);  // 5 units per mm
+            QVERIFY(live.truth() != nullptr && !live.truth()->persons.empty());
+        }
+        QCOMPARE(replay.next().status, sonopilot::devices::ReadStatus::EndOfStream);
+    }
+
+    void tumReplayReportsBadFrames() {
+        QTemporaryDir dir;
+        RgbdScene scene(Subject{}, SceneSpec{.walkers = 0}, halfCamera());
+        writeTum(scene, 3, 30.0, dir.path().toStdString());
+        QVERIFY(QFile::remove(dir.filePath("depth/0.033333.png")));
+        {
+            QFile truncated(dir.filePath("rgb/0.066667.png"));
+            QVERIFY(truncated.open(QIODevice::WriteOnly));
+            truncated.write("not a png");
+        }
+        sonopilot::devices::TumRgbdSource replay(dir.path().toStdString());
+        QCOMPARE(replay.next().status, sonopilot::devices::ReadStatus::Ok);
+        const auto missing = replay.next();
+        QCOMPARE(missing.status, sonopilot::devices::ReadStatus::Corrupt);
+        QVERIFY2(missing.error.find("0.033333") != std::string::npos, missing.error.c_str());
+        const auto garbage = replay.next();
+        QCOMPARE(garbage.status, sonopilot::devices::ReadStatus::Corrupt);
+        QVERIFY2(garbage.error.find("0.066667") != std::string::npos, garbage.error.c_str());
+        // A malformed list names its file and line.
+        QFile list(dir.filePath("rgb.txt"));
+        QVERIFY(list.open(QIODevice::Append));
+        list.write("12.5\n");
+        list.close();
+        try {
+            sonopilot::devices::TumRgbdSource bad(dir.path().toStdString());
+            QFAIL("a malformed list was accepted");
+        } catch (const sonopilot::DeviceError& e) {
+            QVERIFY2(std::string(e.what()).find("rgb.txt:7") != std::string::npos, e.what());
+        }
     }
 };
 

@@ -338,11 +338,7 @@ void Cia402Simulator::handleSync(double nowS) {
             }
         }
         if (d.state == Cia402State::OperationEnabled || d.state == Cia402State::QuickStopActive) {
-            // Position loop: first-order lag towards the target, at most the drive's speed.
-            const double alpha = dt > 0.0 ? 1.0 - std::exp(-dt / model_.lagS) : 0.0;
-            const double step = std::clamp((d.target - d.position) * alpha, -model_.maxSpeedCountsPerS * dt,
-                                           model_.maxSpeedCountsPerS * dt);
-            d.position += step;
+            d.position = model_.follow(d.position, d.target, dt);
         }
         const std::uint32_t tpdo = d.od.at(key(kTpdo1CobId));
         if ((tpdo & kPdoDisabled) != 0) {

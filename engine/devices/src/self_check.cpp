@@ -3,6 +3,7 @@
 #include "sonopilot/devices/image_folder_source.hpp"
 #include "sonopilot/devices/sdl_joystick.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
+#include "sonopilot/devices/simulated_drives.hpp"
 #include "sonopilot/devices/socketcan.hpp"
 
 namespace sonopilot::devices {
@@ -17,6 +18,7 @@ std::vector<DeviceStatus> selfCheck(const config::Config& config) {
          "devices.ultrasound.source");
     mark(SimulatedCanBus::probe(canOpenSettingsFromConfig(config)), "devices.robot.backend");
     mark(SocketCanTransport::probe(config.getString("devices.robot.can_interface")), "devices.robot.backend");
+    mark(SimulatedDrives::probe(), "devices.robot.backend");
     mark(probeSdlJoystick(static_cast<int>(config.getInt("devices.joystick.index"))),
          "devices.joystick.backend");
     return statuses;

@@ -9,6 +9,7 @@
 
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/errors.hpp"
+#include "sonopilot/devices/simulated_drives.hpp"
 
 namespace sonopilot::devices {
 
@@ -64,9 +65,13 @@ DeviceStatus SimulatedCanBus::probe(const CanOpenSettings& settings) {
 
 std::unique_ptr<RobotDrives> makeRobotDrives(const config::Config& config) {
     const CanOpenSettings settings = canOpenSettingsFromConfig(config);
-    if (config.getString("devices.robot.backend") == "socketcan") {
+    const std::string backend = config.getString("devices.robot.backend");
+    if (backend == "socketcan") {
         return std::make_unique<CanOpenMaster>(
             SocketCanTransport::open(config.getString("devices.robot.can_interface")), settings);
+    }
+    if (backend == "sim") {
+        return std::make_unique<SimulatedDrives>(settings.countsPerUnit);
     }
     return std::make_unique<SimulatedCanRobot>(settings);
 }

@@ -176,7 +176,8 @@ void ControlLoop::moveEnabled(const devices::RobotFeedback& fb, double nowS) {
     if (manual) {
         stats_.manual = true;
         const Eigen::Isometry3d target = jogTarget(*jog_);
-        last_ = limiter_.limit({.tS = nowS, .target = target, .measured = toJoints(fb.joints)});
+        last_ = limiter_.limit(
+            {.tS = nowS, .target = target, .measured = toJoints(fb.joints), .forceN = fb.contactForceN});
     } else if (stats_.manual) {
         // Dead-man released, or the joystick went silent: stop in this cycle, and forget the sequence's old
         // target (the sequence must ask again).
@@ -187,6 +188,7 @@ void ControlLoop::moveEnabled(const devices::RobotFeedback& fb, double nowS) {
     } else {
         motion::LimiterInput in{.tS = nowS, .target = target_ ? target_->probe : limiter_.setpoint()};
         in.measured = toJoints(fb.joints);
+        in.forceN = fb.contactForceN;
         last_ = limiter_.limit(in);
     }
     if (last_.verdict == motion::Verdict::Rejected) {

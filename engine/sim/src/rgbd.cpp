@@ -112,23 +112,43 @@ Solid boxAt(const Eigen::Vector3d& centre, const Eigen::Vector3d& half, cv::Vec3
 
 }  // namespace
 
+BodySize bodySizeOf(const Subject& subject) {
+    std::mt19937_64 rng(subject.seed * 0x9E3779B97F4A7C15ULL + 17U);
+    return {.girth = subject.neckRadiusMm / Subject{}.neckRadiusMm,
+            .height = std::uniform_real_distribution<double>(0.9, 1.1)(rng)};
+}
+
 RgbdScene::RgbdScene(const Subject& subject, SceneSpec scene, CameraSpec camera)
-    : subject_(subject), scene_(scene), camera_(camera) {
-    // The patient lies supine beside the robot: the head towards base +x, the scanned side towards the robot.
+    : subject_(subject), scene_(scene), camera_(camera), body_(bodySizeOf(subject)) {
     Eigen::Matrix3d r;
-    r.col(0) = -Eigen::Vector3d::UnitY();  // patient x (lateral, scanned side)
-    r.col(1) = Eigen::Vector3d::UnitX();   // patient y (towards the head)
-    r.col(2) = Eigen::Vector3d::UnitZ();   // patient z (anterior: up)
-    baseFromPatient_.linear() = r;
-    baseFromPatient_.translation() = Eigen::Vector3d(0.0, 330.0, -60.0);
-    // A ceiling camera 1.3 m above the neck, looking down at it, image x towards the head.
-    const Eigen::Vector3d eye(0.0, 420.0, 1250.0);
+    Eigen::Vector3d eye;
+    Eigen::Vector3d up;  // the world direction that is up in the image
+    if (scene_.posture == Posture::Lying) {
+        // Supine beside the robot: the head towards base +x, the scanned side towards the robot; a ceiling
+        // camera 1.3 m above the neck, image x towards the head.
+        r.col(0) = -Eigen::Vector3d::UnitY();  // patient x (lateral, scanned side)
+        r.col(1) = Eigen::Vector3d::UnitX();   // patient y (towards the head)
+        r.col(2) = Eigen::Vector3d::UnitZ();   // patient z (anterior: up)
+        baseFromPatient_.linear() = r;
+        baseFromPatient_.translation() = Eigen::Vector3d(0.0, 330.0, -60.0);
+        eye = Eigen::Vector3d(0.0, 420.0, 1250.0);
+        up = Eigen::Vector3d::UnitY();
+    } else {
+        // Upright on a chair, facing base -y, the scanned side towards the robot at the base origin; a tripod
+        // camera 1.3 m in front of the neck, a little above it and to the scanned side.
+        r.col(0) = Eigen::Vector3d::UnitX();
+        r.col(1) = Eigen::Vector3d::UnitZ();
+        r.col(2) = -Eigen::Vector3d::UnitY();
+        baseFromPatient_.linear() = r;
+        baseFromPatient_.translation() = Eigen::Vector3d(-330.0, 0.0, -20.0);
+        eye = baseFromPatient_ * Eigen::Vector3d(250.0, 250.0, 1250.0);
+        up = Eigen::Vector3d::UnitZ();
+    }
     const Eigen::Vector3d target = baseFromPatient_ * Eigen::Vector3d(0.0, -80.0, 0.0);
     Eigen::Matrix3d cam;
     cam.col(2) = (target - eye).normalized();
-    cam.col(0) =
-        (Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(cam.col(2)) * cam.col(2)).normalized();
-    cam.col(1) = cam.col(2).cross(cam.col(0));
+    cam.col(1) = (-up + up.dot(cam.col(2)) * cam.col(2)).normalized();  // image y: down
+    cam.col(0) = cam.col(1).cross(cam.col(2));
     Eigen::Isometry3d baseFromCamera = Eigen::Isometry3d::Identity();
     baseFromCamera.linear() = cam;
     baseFromCamera.translation() = eye;
@@ -156,15 +176,29 @@ const RgbdFrame& RgbdScene::render(double tS) {
     };
     const cv::Vec3f skin(0.55F, 0.65F, 0.82F);
     const cv::Vec3f gown(0.62F, 0.48F, 0.30F);
+    const cv::Vec3f furniture(0.78F, 0.78F, 0.76F);
+    // A box given in the patient frame (whose axes are base axes, up to sign, in both postures).
+    const auto patientBox = [&](const Eigen::Vector3d& centre, const Eigen::Vector3d& half) {
+        return boxAt(baseFromPatient_ * centre, baseFromPatient_.linear().cwiseAbs() * half, furniture);
+    };
+    const double g = body_.girth;
+    const double hs = body_.height;
     std::vector<Solid> solids;
-    const double bedTop = -2.0 * rNeck - 15.0;
-    solids.push_back(ellipsoidAt(place({0.0, 10.0, -rNeck}, true), {rNeck, 75.0, rNeck}, skin, 0));  // neck
+    const double backZ = -2.0 * rNeck - 15.0;  // the back of the body, on the bed or the chair's back
+    const Eigen::Vector3d headCentre(0.0, 10.0 + 160.0 * hs, backZ + 90.0);
+    const Eigen::Vector3d torsoCentre(0.0, -330.0 * hs, backZ + 105.0 * g);
     solids.push_back(
-        ellipsoidAt(place({0.0, 170.0, bedTop + 90.0}, true), {75.0, 100.0, 90.0}, skin, 0));  // head
+        ellipsoidAt(place({0.0, 10.0, -rNeck}, true), {rNeck, 75.0 * hs, rNeck}, skin, 0));  // neck
+    solids.push_back(ellipsoidAt(place(headCentre, true), {75.0, 100.0 * hs, 90.0}, skin, 0));
     solids.push_back(
-        ellipsoidAt(place({0.0, -330.0, bedTop + 105.0}, false), {190.0, 290.0, 115.0}, gown, 0));
-    const Eigen::Vector3d bedCentre = baseFromPatient_ * Eigen::Vector3d(0.0, -350.0, bedTop - 250.0);
-    solids.push_back(boxAt(bedCentre, {380.0, 1100.0, 250.0}, cv::Vec3f(0.78F, 0.78F, 0.76F)));
+        ellipsoidAt(place(torsoCentre, false), {190.0 * g, 290.0 * hs, 115.0 * g}, gown, 0));  // torso
+    if (scene_.posture == Posture::Lying) {
+        solids.push_back(patientBox({0.0, -350.0, backZ - 250.0}, {380.0, 1100.0, 250.0}));  // the bed
+    } else {
+        const double seatY = torsoCentre.y() - 290.0 * hs;
+        solids.push_back(patientBox({0.0, seatY - 30.0, backZ + 200.0}, {230.0, 30.0, 230.0}));  // seat
+        solids.push_back(patientBox({0.0, seatY + 250.0, backZ - 25.0}, {230.0, 250.0, 20.0}));  // back
+    }
     solids.push_back(
         boxAt({0.0, 0.0, -1400.0}, {4000.0, 4000.0, 10.0}, cv::Vec3f(0.35F, 0.40F, 0.42F)));  // floor
     solids.push_back(
@@ -281,9 +315,11 @@ const RgbdFrame& RgbdScene::render(double tS) {
                 return visible ? px : cv::Point2d(-1.0, -1.0);
             };
             // On the body's surfaces: the face's top, and the torso's upper corners (left, right = +x, -x).
-            t.nosePx = project({0.0, 200.0, bedTop + 90.0 + 88.0});
-            t.shouldersPx = {project({130.0, -130.0, bedTop + 105.0 + 29.0}),
-                             project({-130.0, -130.0, bedTop + 105.0 + 29.0})};
+            t.nosePx = project(headCentre + Eigen::Vector3d(0.0, 30.0 * hs, 88.0));
+            const Eigen::Vector3d shoulder(130.0 * g, torsoCentre.y() + 200.0 * hs,
+                                           torsoCentre.z() + 29.0 * g);
+            t.shouldersPx = {project(shoulder),
+                             project(shoulder.cwiseProduct(Eigen::Vector3d(-1.0, 1.0, 1.0)))};
         }
         frame_.persons.push_back(t);
     }
@@ -295,6 +331,26 @@ const RgbdFrame& RgbdScene::render(double tS) {
     }
     frame_.postureOk = turn < 15.0;
     return frame_;
+}
+
+SimRgbdSource::SimRgbdSource(const Subject& subject, SceneSpec scene, CameraSpec camera, double fps)
+    : scene_(subject, scene, camera), fps_(fps > 0.0 ? fps : 30.0), origin_("sim:" + subject.id) {}
+
+devices::RgbdReadResult SimRgbdSource::next() {
+    devices::RgbdReadResult r;
+    r.frame.index = index_++;
+    r.frame.tS = static_cast<double>(r.frame.index) / fps_;
+    last_ = &scene_.render(r.frame.tS);
+    r.frame.colour = last_->colour.clone();  // the frame leaves the source; the scene reuses its buffers
+    r.frame.depthMm = last_->depthMm.clone();
+    r.frame.origin = origin_;
+    r.status = devices::ReadStatus::Ok;
+    return r;
+}
+
+devices::CameraIntrinsics SimRgbdSource::intrinsics() const {
+    const CameraSpec& c = scene_.camera();
+    return {.width = c.width, .height = c.height, .fx = c.fx, .fy = c.fy, .cx = c.cx, .cy = c.cy};
 }
 
 void writeTum(RgbdScene& scene, int frames, double fps, const std::string& dir) {

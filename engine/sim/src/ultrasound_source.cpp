@@ -15,6 +15,11 @@ devices::ReadResult SimUltrasoundSource::next() {
     r.frame.index = index_++;
     r.frame.tS = static_cast<double>(r.frame.index) / fps_;
     r.frame.origin = "sim:" + subject_.id;
+    if (patient_) {
+        if (auto pose = patient_->poseFeed().take()) {
+            pose_ = *pose;
+        }
+    }
     const auto& f = renderer_.render(subject_, pose_, r.frame.tS);
     last_.contactFraction = f.contactFraction;
     last_.indentationMm = f.indentationMm;

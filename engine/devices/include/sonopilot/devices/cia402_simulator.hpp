@@ -12,7 +12,9 @@
 // It is driven by pump(now): it reads every frame waiting on its descriptor and answers. Time is the
 // caller's, so the same code runs on a virtual clock in closed-loop tests and on the steady clock on a bench.
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <vector>
@@ -22,9 +24,21 @@
 
 namespace sonopilot::devices {
 
+/// A servo axis's position loop: a first-order lag towards the target at most at the drive's own speed. The
+/// drive simulator and the virtual patient's fast robot plant both follow targets through it.
 struct DriveModel {
     double lagS = 0.010;                ///< time constant of the position loop
     double maxSpeedCountsPerS = 2.0e6;  ///< the drive's own speed limit
+
+    /// The position (counts) after dtS (s) of following `target` from `position`.
+    [[nodiscard]] double follow(double position, double target, double dtS) const {
+        if (dtS <= 0.0) {
+            return position;
+        }
+        const double alpha = 1.0 - std::exp(-dtS / lagS);
+        const double limit = maxSpeedCountsPerS * dtS;
+        return position + std::clamp((target - position) * alpha, -limit, limit);
+    }
 };
 
 class Cia402Simulator {

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 namespace sonopilot::devices {
@@ -37,6 +38,9 @@ struct RobotFeedback {
     JointArray joints{};       ///< actual positions
     bool jointsValid = false;  ///< every axis has reported since enabling
     std::string fault;         ///< what stopped it, for Fault, BusOff and QuickStopped
+    /// The probe's contact force (N) from a load cell in the probe holder, where the robot has one; the
+    /// safety limiter's force limit acts on it.
+    std::optional<double> contactForceN;
     RobotCounters counters;
 };
 

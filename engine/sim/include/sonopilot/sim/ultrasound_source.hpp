@@ -1,15 +1,17 @@
 #pragma once
 // The virtual patient as a B-mode source: the same interface as a frame grabber or a replay folder, so the
 // engine cannot tell it from hardware except by its name ("sim"). Frames come at `fps` of simulated time,
-// rendered at the probe pose last set (by the robot plant, or a test); until one is set, the probe rests on
-// the skin over the CCA. Not thread-safe: the runtime's acquisition stage owns it.
+// rendered at the probe pose last set (by the robot plant through followRobot, or a test); until one is set,
+// the probe rests on the skin over the CCA. Not thread-safe: the runtime's acquisition stage owns it.
 
+#include <memory>
 #include <string>
 
 #include "sonopilot/devices/device_status.hpp"
 #include "sonopilot/devices/ultrasound_source.hpp"
 #include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/bmode.hpp"
+#include "sonopilot/sim/virtual_patient.hpp"
 
 namespace sonopilot::sim {
 
@@ -18,6 +20,9 @@ public:
     explicit SimUltrasoundSource(Subject subject, double fps = 20.0, ProbeSpec spec = {});
 
     void setProbePose(const ProbePose& pose) { pose_ = pose; }
+    /// Images from wherever the robot plant puts the probe: each frame takes the newest pose the patient's
+    /// coupling published (from the control thread) before rendering.
+    void followRobot(std::shared_ptr<VirtualPatient> patient) { patient_ = std::move(patient); }
     [[nodiscard]] std::string_view backend() const override { return "sim"; }
     [[nodiscard]] devices::ReadResult next() override;
     [[nodiscard]] std::optional<double> spacingMm() const override { return renderer_.spec().pixelMm(); }
@@ -32,6 +37,7 @@ private:
     double fps_;
     BModeRenderer renderer_;
     ProbePose pose_;
+    std::shared_ptr<VirtualPatient> patient_;
     RenderedFrame last_;
     std::uint64_t index_ = 0;
 };

@@ -1,0 +1,108 @@
+#include "sonopilot/sim/virtual_patient.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sonopilot/core/errors.hpp"
+#include "sonopilot/sim/anatomy.hpp"
+
+namespace sonopilot::sim {
+namespace {
+
+motion::Joints toJoints(const devices::JointArray& a) {
+    return Eigen::Map<const motion::Joints>(a.data());
+}
+
+constexpr int kFaceSamples = 9;  // points along the array at which the face's depth below the skin is taken
+// How much of the skin's drag the imaged tissue (the artery, some 10-30 mm deep) follows. The seed paper
+// reports the effect, not its size; half the skin's drag is our choice, so that a scan and return ends about
+// 1 mm from where it began over the artery at the press of a scan (some 5 N).
+constexpr double kDragAtDepth = 0.5;
+
+}  // namespace
+
+VirtualPatient::VirtualPatient(Subject subject, const motion::Geometry& geometry, Placement placement,
+                               TissueContactParams tissue)
+    : subject_(std::move(subject)), kinematics_(geometry), tissue_(tissue) {
+    const ProbePose start = probeOverCca(subject_, placement.lateralOffsetMm, placement.heightMm);
+    baseFromPatient_ = kinematics_.home() * start.patientFromProbe.inverse();
+    lastProbeInBase_ = kinematics_.home();
+    if (!motion::isFinite(baseFromPatient_)) {
+        throw UsageError("the virtual patient's placement does not give a finite robot pose");
+    }
+    contact_.probe = start;
+    contact_.imaging = start;
+}
+
+devices::JointArray VirtualPatient::homeJoints() const {
+    const auto ik = kinematics_.inverse(kinematics_.home());
+    devices::JointArray a{};
+    Eigen::Map<motion::Joints>(a.data()) = ik.joints;
+    return a;
+}
+
+Eigen::Isometry3d VirtualPatient::inBase(const ProbePose& probe) const {
+    return baseFromPatient_ * probe.patientFromProbe;
+}
+
+const ProbeContact& VirtualPatient::update(const devices::JointArray& joints, double tS) {
+    const auto fk = kinematics_.forward(toJoints(joints), lastProbeInBase_);
+    if (fk.status != motion::FkStatus::Ok) {
+        return contact_;
+    }
+    lastProbeInBase_ = fk.probe;
+    contact_.probe.patientFromProbe = baseFromPatient_.inverse() * fk.probe;
+    contact_.tS = tS;
+
+    // The face's depth below the moving skin, sampled along the array.
+    const Anatomy skin = anatomyAt(subject_, tS, 0.0);
+    const Eigen::Isometry3d& p = contact_.probe.patientFromProbe;
+    const double aperture = ProbeSpec{}.apertureMm;
+    double depthSum = 0.0;
+    int touching = 0;
+    for (int k = 0; k < kFaceSamples; ++k) {
+        const double x = aperture * (static_cast<double>(k) / (kFaceSamples - 1) - 0.5);
+        const double depth = skinDepthMm(skin, p * Eigen::Vector3d(x, 0.0, 0.0));
+        depthSum += std::max(0.0, depth);
+        touching += depth > -ProbeSpec{}.gelMm ? 1 : 0;
+    }
+    contact_.contactFraction = static_cast<double>(touching) / kFaceSamples;
+    const double indentation = depthSum / kFaceSamples;
+    contact_.indentationMm = touching > 0 ? indentation : skinDepthMm(skin, p.translation());
+
+    // The skin's tangent plane at the face: along the neck, and around it.
+    const Eigen::Vector3d c = p.translation() - skin.neckAxisPoint;
+    const Eigen::Vector2d tangential(c.y(), skin.neckRadiusMm * std::atan2(c.x(), c.z()));
+    const double dt = lastS_ >= 0.0 ? std::max(1e-6, tS - lastS_) : 1e-3;
+    lastS_ = tS;
+    const TissueContact::State& tissue = tissue_.update(contact_.indentationMm, tangential, dt);
+    contact_.forceN = tissue.normalForceN;
+
+    // While the skin sticks to the probe it drags the tissue under it along: the image sees the probe
+    // displaced over the tissue by less than the probe moved (the seed paper's positional hysteresis).
+    const double theta = std::atan2(c.x(), c.z());
+    const Eigen::Vector3d around(std::cos(theta), 0.0, -std::sin(theta));
+    contact_.imaging = contact_.probe;
+    contact_.imaging.patientFromProbe.pretranslate(
+        -kDragAtDepth * (tissue.skinDragMm.x() * Eigen::Vector3d::UnitY() + tissue.skinDragMm.y() * around));
+    poseFeed_.publish(contact_.imaging);
+    return contact_;
+}
+
+CoupledRobot::CoupledRobot(std::unique_ptr<devices::RobotDrives> drives,
+                           std::shared_ptr<VirtualPatient> patient)
+    : drives_(std::move(drives)), patient_(std::move(patient)) {
+    if (!drives_ || !patient_) {
+        throw UsageError("a coupled robot needs its drives and its patient");
+    }
+}
+
+devices::RobotFeedback CoupledRobot::read(double nowS) {
+    devices::RobotFeedback fb = drives_->read(nowS);
+    if (fb.jointsValid) {
+        fb.contactForceN = patient_->update(fb.joints, nowS).forceN;
+    }
+    return fb;
+}
+
+}  // namespace sonopilot::sim
