@@ -6,6 +6,7 @@ add_subdirectory(devices)
 add_subdirectory(ultrasound)
 add_subdirectory(motion)
 add_subdirectory(sim)
+add_subdirectory(sequence)
 add_subdirectory(runtime)
 
 get_property(_engine_libs GLOBAL PROPERTY SONOPILOT_ENGINE_LIBRARIES)

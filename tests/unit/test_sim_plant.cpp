@@ -126,16 +126,20 @@ private slots:
         QCOMPARE(drives.read(0.4).state, RobotState::Fault);
     }
 
-    void homeIsAboveTheSkinWherePlaced() {
+    void startIsAboveTheSkinWherePlaced() {
         const sim::Subject subject;
-        sim::VirtualPatient patient(subject, motion::makeGeometry({}),
-                                    {.lateralOffsetMm = 15.0, .heightMm = 12.0});
-        const auto& c = patient.update(patient.homeJoints(), 0.0);
+        sim::VirtualPatient patient(
+            subject, motion::makeGeometry({}),
+            {.homeLateralMm = 4.0, .homeHeightMm = 0.0, .startLateralMm = 15.0, .startHeightMm = 12.0});
+        const auto& c = patient.update(patient.startJoints(), 0.0);
         QVERIFY2(std::abs(c.indentationMm + 12.0) < 0.05, qPrintable(QString::number(c.indentationMm)));
         QCOMPARE(c.forceN, 0.0);
         QCOMPARE(c.contactFraction, 0.0);
         const auto expected = sim::probeOverCca(subject, 15.0, 12.0).patientFromProbe;
         QVERIFY((c.probe.patientFromProbe.translation() - expected.translation()).norm() < 1e-6);
+        // Home, the workspace's centre, stands on the skin 4 mm lateral of the artery.
+        const auto& h = patient.update(patient.homeJoints(), 0.01);
+        QVERIFY2(std::abs(h.indentationMm) < 0.05, qPrintable(QString::number(h.indentationMm)));
     }
 
     void couplingPressesTheNeck_data() {
@@ -147,14 +151,14 @@ private slots:
         QFETCH(QString, backend);
         const sim::Subject subject;
         auto patient = std::make_shared<sim::VirtualPatient>(subject, motion::makeGeometry({}));
-        sim::CoupledRobot robot(makeDrives(backend, patient->homeJoints()), patient);
+        sim::CoupledRobot robot(makeDrives(backend, patient->startJoints()), patient);
         QCOMPARE(QString::fromStdString(robot.backend()), backend);  // the engine sees the drives' name
         sim::SimUltrasoundSource ultrasound(subject);
         ultrasound.followRobot(patient);
 
         double t = 0.0;
         robot.enable(t);
-        auto fb = hold(robot, t, patient->homeJoints(), 0.3);
+        auto fb = hold(robot, t, patient->startJoints(), 0.3);
         QCOMPARE(fb.state, RobotState::Enabled);
         QVERIFY(fb.contactForceN.has_value());
         QCOMPARE(*fb.contactForceN, 0.0);
@@ -171,9 +175,10 @@ private slots:
                  "the drives settle where they were sent");
         QCOMPARE(c.contactFraction, 1.0);
         const sim::TissueContact model;
-        QVERIFY2(
-            *fb.contactForceN > 0.5 * model.staticForceN(5.0) && *fb.contactForceN <= model.staticForceN(5.0),
-            qPrintable(QString::number(*fb.contactForceN)));
+        // The array lies along the (straight) neck, so the whole face is 5 mm in; settled, no damping is
+        // left.
+        QVERIFY2(std::abs(*fb.contactForceN - model.staticForceN(5.0)) < 0.05,
+                 qPrintable(QString::number(*fb.contactForceN)));
         frame = ultrasound.next();
         QVERIFY2(ultrasound.lastFrame().contactFraction > 0.95, "in contact: tissue fills the image");
         QVERIFY(cv::mean(frame.frame.grey(ultrasound.lastFrame().imageArea))[0] > 20.0);

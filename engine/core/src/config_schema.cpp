@@ -36,6 +36,78 @@ KeySpec number(std::string key, double value, double lo, double hi, std::string 
             .description = std::move(description)};
 }
 
+KeySpec integer(std::string key, long long value, long long lo, long long hi, std::string description) {
+    return {.key = std::move(key),
+            .type = ValueType::Integer,
+            .defaultValue = value,
+            .min = static_cast<double>(lo),
+            .max = static_cast<double>(hi),
+            .description = std::move(description)};
+}
+
+// The probe sequence (docs/sequence.md). "Paper" marks the seed paper's values.
+void addSequenceKeys(Schema& s) {
+    s.add(number("sequence.approach_speed_mm_s", 4.0, 0.5, 20.0, "Speed moving down towards the skin."));
+    s.add(number("sequence.move_speed_mm_s", 8.0, 0.5, 30.0,
+                 "Speed of the up and forward moves off the skin."));
+    s.add(number("sequence.max_contact_travel_mm", 30.0, 5.0, 50.0,
+                 "Travel down without skin contact before the sequence gives up."));
+    s.add(number("sequence.scan_indentation_mm", 2.0, 0.0, 6.0,
+                 "Press below first contact while imaging (coupling)."));
+    s.add(number("sequence.surface_up_mm", 10.0, 2.0, 20.0,
+                 "Surface path: b, the lift before each step (paper)."));
+    s.add(number("sequence.surface_forward_mm", 7.5, 2.0, 15.0,
+                 "Surface path: c, the step along the skin (paper)."));
+    s.add(integer("sequence.surface_steps", 3, 1, 7,
+                  "Surface path: steps, giving steps + 1 points (paper: 3)."));
+    s.add(number("sequence.surface_gain_rad_per_mm", 0.1, 0.0, 0.2,
+                 "Surface path: k in e = k(b - d), below the geometric 1/c."));
+    s.add({.key = "sequence.forward",
+           .type = ValueType::Choice,
+           .defaultValue = "-y",
+           .choices = {"-y", "+y"},
+           .description = "Direction of the surface path in the probe frame (towards the neck's midline)."});
+    s.add(number("sequence.partial_contact_rate_deg_s", 4.0, 0.0, 20.0,
+                 "Rotation towards a dark edge band (partial contact), about probe y."));
+    s.add(number("sequence.scan_speed_mm_s", 3.0, 0.5, 15.0, "CCA search: speed along the surface path."));
+    s.add(number("sequence.search_yaw_step_deg", 10.0, 1.0, 20.0,
+                 "CCA search: step between search angles about the beam (0, +step, -step, ...)."));
+    s.add(integer("sequence.max_search_angles", 5, 1, 9, "CCA search: angles tried before giving up."));
+    s.add(number("sequence.ijv_press_mm", 7.0, 1.0, 9.0, "IJV test: press depth (paper: 7 mm)."));
+    s.add(number("sequence.ijv_change_threshold", 0.3, 0.05, 0.9,
+                 "IJV test: relative diameter change under the press that marks the IJV."));
+    s.add(integer(
+        "sequence.max_ijv_attempts", 3, 1, 8,
+        "IJV test: rejected vessels before the sequence gives up (the paper's robot got trapped here)."));
+    s.add(number("sequence.ijv_exclusion_mm", 4.0, 0.0, 15.0,
+                 "IJV test: path length either side of a rejected IJV that is not searched again."));
+    s.add(number("sequence.intima_range_mm", 2.5, 0.5, 8.0, "Intima search: y scan range either side."));
+    s.add(number("sequence.intima_speed_mm_s", 1.5, 0.2, 5.0, "Intima search: y scan speed."));
+    s.add(
+        number("sequence.intima_range_deg", 6.0, 1.0, 15.0, "Intima search: z rotation range either side."));
+    s.add(number("sequence.intima_speed_deg_s", 3.0, 0.5, 10.0, "Intima search: z rotation speed."));
+    s.add(number("sequence.intima_stop_fraction", 0.8, 0.3, 1.0,
+                 "Intima search: stop on the way back at this fraction of the best score (paper: 80%)."));
+    s.add(number("sequence.hold_fraction", 0.5, 0.1, 0.95,
+                 "Hold while the intima score stays at or above this fraction of the best (paper: 50%)."));
+    s.add(integer("sequence.max_intima_attempts", 3, 1, 10,
+                  "Intima search: sweeps without success before the CCA search runs again."));
+    s.add(integer("sequence.hold_low_frames", 3, 1, 50,
+                  "Hold: consecutive frames below the hold fraction that restart the intima search."));
+    s.add(integer("sequence.lost_cca_frames", 10, 1, 200,
+                  "Hold: consecutive frames without the CCA that restart the CCA search."));
+    s.add(number("sequence.max_result_age_ms", 250.0, 20.0, 2000.0,
+                 "Analysis results older than this (frame to use) are not used."));
+    s.add(number("sequence.stream_timeout_ms", 500.0, 50.0, 10000.0,
+                 "No usable B-mode frame for this long: the stream is lost, the probe retracts."));
+    s.add(number("sequence.state_timeout_s", 40.0, 1.0, 600.0,
+                 "Timeout of each state but holding and paused."));
+    s.add(number("sequence.time_budget_s", 120.0, 5.0, 3600.0, "From Start to holding."));
+    s.add(number("sequence.retract_height_mm", 20.0, 2.0, 25.0,
+                 "Stop and faults: retract this far above the skin."));
+    s.add(number("sequence.retract_speed_mm_s", 10.0, 1.0, 30.0, "Stop and faults: retract speed."));
+}
+
 void addMotionKeys(Schema& s) {
     s.add({.key = "motion.mechanism",
            .type = ValueType::Choice,
@@ -223,6 +295,7 @@ const Schema& Schema::builtin() {
                .description = "Which connected joystick to use, in SDL's enumeration order."});
         addMotionKeys(s);
         addSafetyKeys(s);
+        addSequenceKeys(s);
         s.add({.key = "control.rate_hz",
                .type = T::Number,
                .defaultValue = 200.0,

@@ -93,6 +93,23 @@ double ControlLoop::runCycle(double deadlineS, double wokeS) {
     }
     const devices::RobotFeedback fb = robot_.read(wokeS);
     stats_.robot = fb.state;
+    if (pilot_ != nullptr) {
+        const PilotCommand command = pilot_->cycle({.tS = wokeS,
+                                                    .robot = fb,
+                                                    .limiter = limiter_,
+                                                    .manual = stats_.manual,
+                                                    .limiterRejections = stats_.limiterRejections});
+        if (command.skinContact) {
+            limiter_.setSkinContact(command.skinContact);
+        }
+        if (command.target) {
+            target_ = MotionTarget{.probe = *command.target, .stampS = wokeS};
+        }
+        if (command.quickStop && fb.state == devices::RobotState::Enabled) {
+            robot_.quickStop(command.quickStopReason, wokeS);
+            stats_.robot = devices::RobotState::QuickStopped;
+        }
+    }
     if (stats_.consecutiveMissed > settings_.maxConsecutiveMisses &&
         fb.state == devices::RobotState::Enabled) {
         stats_.stoppedByOverrun = true;
@@ -101,7 +118,7 @@ double ControlLoop::runCycle(double deadlineS, double wokeS) {
                              ")",
                          wokeS);
         stats_.robot = devices::RobotState::QuickStopped;
-    } else if (fb.state == devices::RobotState::Enabled) {
+    } else if (stats_.robot == devices::RobotState::Enabled) {  // the pilot may have stopped it
         moveEnabled(fb, wokeS);
     } else {
         // Not enabled (or enabling): no limited motion; the drives hold where they are.

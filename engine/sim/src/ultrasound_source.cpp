@@ -4,16 +4,17 @@
 
 namespace sonopilot::sim {
 
-SimUltrasoundSource::SimUltrasoundSource(Subject subject, double fps, ProbeSpec spec)
+SimUltrasoundSource::SimUltrasoundSource(Subject subject, double fps, ProbeSpec spec, Clock* clock)
     : subject_(std::move(subject)),
       fps_(fps > 0.0 ? fps : 20.0),
       renderer_(spec),
-      pose_(probeOverCca(subject_, 0.0, 0.0)) {}
+      pose_(probeOverCca(subject_, 0.0, 0.0)),
+      clock_(clock) {}
 
 devices::ReadResult SimUltrasoundSource::next() {
     devices::ReadResult r;
     r.frame.index = index_++;
-    r.frame.tS = static_cast<double>(r.frame.index) / fps_;
+    r.frame.tS = clock_ != nullptr ? clock_->nowS() : static_cast<double>(r.frame.index) / fps_;
     r.frame.origin = "sim:" + subject_.id;
     if (patient_) {
         if (auto pose = patient_->poseFeed().take()) {

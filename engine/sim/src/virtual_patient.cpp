@@ -23,10 +23,11 @@ constexpr double kDragAtDepth = 0.5;
 
 VirtualPatient::VirtualPatient(Subject subject, const motion::Geometry& geometry, Placement placement,
                                TissueContactParams tissue)
-    : subject_(std::move(subject)), kinematics_(geometry), tissue_(tissue) {
-    const ProbePose start = probeOverCca(subject_, placement.lateralOffsetMm, placement.heightMm);
-    baseFromPatient_ = kinematics_.home() * start.patientFromProbe.inverse();
+    : subject_(std::move(subject)), placement_(placement), kinematics_(geometry), tissue_(tissue) {
+    const ProbePose home = probeOverCca(subject_, placement.homeLateralMm, placement.homeHeightMm);
+    baseFromPatient_ = kinematics_.home() * home.patientFromProbe.inverse();
     lastProbeInBase_ = kinematics_.home();
+    const ProbePose start = probeOverCca(subject_, placement.startLateralMm, placement.startHeightMm);
     if (!motion::isFinite(baseFromPatient_)) {
         throw UsageError("the virtual patient's placement does not give a finite robot pose");
     }
@@ -36,6 +37,17 @@ VirtualPatient::VirtualPatient(Subject subject, const motion::Geometry& geometry
 
 devices::JointArray VirtualPatient::homeJoints() const {
     const auto ik = kinematics_.inverse(kinematics_.home());
+    devices::JointArray a{};
+    Eigen::Map<motion::Joints>(a.data()) = ik.joints;
+    return a;
+}
+
+devices::JointArray VirtualPatient::startJoints() const {
+    const auto ik = kinematics_.inverse(
+        inBase(probeOverCca(subject_, placement_.startLateralMm, placement_.startHeightMm)));
+    if (ik.status != motion::IkStatus::Ok) {
+        throw UsageError("the virtual patient's Start pose is out of the robot's reach");
+    }
     devices::JointArray a{};
     Eigen::Map<motion::Joints>(a.data()) = ik.joints;
     return a;

@@ -48,6 +48,36 @@ struct JogCommand {
     double stampS = 0.0;
 };
 
+/// What a pilot sees each cycle, on the control thread.
+struct CycleView {
+    double tS = 0.0;
+    const devices::RobotFeedback& robot;
+    const motion::SafetyLimiter& limiter;  ///< its setpoint is where the robot is being held
+    bool manual = false;                   ///< the joystick had the robot last cycle
+    std::uint64_t limiterRejections = 0;
+};
+
+struct PilotCommand {
+    std::optional<Eigen::Isometry3d> target;  ///< T_base_probe for this cycle
+    std::optional<motion::SkinContact>
+        skinContact;  ///< a new contact plane for the limiter's indentation limit
+    bool quickStop = false;
+    const char* quickStopReason = "";
+};
+
+/// The autonomous part that runs inside the control cycle (the probe sequence): asked once per cycle, after
+/// the drives were read and before the limiter. It must not block or allocate.
+class Pilot {
+public:
+    Pilot() = default;
+    Pilot(const Pilot&) = delete;
+    Pilot& operator=(const Pilot&) = delete;
+    Pilot(Pilot&&) = delete;
+    Pilot& operator=(Pilot&&) = delete;
+    virtual ~Pilot() = default;
+    [[nodiscard]] virtual PilotCommand cycle(const CycleView& view) = 0;
+};
+
 /// Wake-up lateness, in a fixed histogram (10 us bins up to 20 ms), so that recording allocates nothing.
 class JitterStats {
 public:
@@ -91,6 +121,8 @@ public:
     /// over at once; when released (or stale) the setpoint stops in that cycle and the sequence's target is
     /// dropped.
     void setJog(const JogCommand& jog) { jogs_.publish(jog); }
+    /// Before start(): the pilot asked every cycle (it outlives the loop). Its target wins over setTarget's.
+    void setPilot(Pilot* pilot) noexcept { pilot_ = pilot; }
 
     /// One cycle, woken at clock time `wokeS` for the deadline `deadlineS`. Returns the next deadline.
     double runCycle(double deadlineS, double wokeS);
@@ -118,6 +150,7 @@ private:
     LatestValue<JogCommand> jogs_;
     std::optional<JogCommand> jog_;
     std::optional<Eigen::Isometry3d> jogPose_;  ///< the integrated jog target, while manual
+    Pilot* pilot_ = nullptr;                    // not owned
     motion::LimiterOutput last_;
     JitterStats jitter_;
     ControlStats stats_;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "sonopilot/core/clock.hpp"
 #include "sonopilot/devices/device_status.hpp"
 #include "sonopilot/devices/ultrasound_source.hpp"
 #include "sonopilot/sim/anatomy.hpp"
@@ -17,7 +18,10 @@ namespace sonopilot::sim {
 
 class SimUltrasoundSource final : public devices::UltrasoundSource {
 public:
-    explicit SimUltrasoundSource(Subject subject, double fps = 20.0, ProbeSpec spec = {});
+    /// With a clock, each frame is stamped with the clock's time when it is taken (the runtime's virtual or
+    /// steady clock); without one, frame k is stamped k / fps.
+    explicit SimUltrasoundSource(Subject subject, double fps = 20.0, ProbeSpec spec = {},
+                                 Clock* clock = nullptr);
 
     void setProbePose(const ProbePose& pose) { pose_ = pose; }
     /// Images from wherever the robot plant puts the probe: each frame takes the newest pose the patient's
@@ -40,6 +44,7 @@ private:
     std::shared_ptr<VirtualPatient> patient_;
     RenderedFrame last_;
     std::uint64_t index_ = 0;
+    Clock* clock_;  // not owned
 };
 
 }  // namespace sonopilot::sim

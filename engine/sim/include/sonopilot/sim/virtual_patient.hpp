@@ -2,14 +2,14 @@
 // The virtual patient's robot plant: the robot standing beside a subject, and what its probe does to the
 // neck.
 //
-// The operator sets the robot down so that at its home pose the probe is over the neck, a little lateral to
-// the CCA and above the skin (`Placement`); that fixes `baseFromPatient`, the patient frame in the robot base
-// frame. From then on the drives' actual joint positions (whichever drives: the simulated CANopen path, or
-// the fast bus-less axes) decide the probe: forward kinematics gives the probe pose in the base frame, the
-// placement carries it into the patient frame, the soft-tissue model gives the contact force from the
-// indentation and the skin's friction, and the B-mode source images from that pose, shifted by the drag of
-// the tissue that sticks to the probe. `CoupledRobot` joins the two: it is the robot device the engine holds,
-// the drives' own feedback plus the probe holder's force reading.
+// The operator sets the robot down so that its home pose is over the neck near the CCA (`Placement`); that
+// fixes `baseFromPatient`, the patient frame in the robot base frame. From then on the drives' actual joint
+// positions (whichever drives: the simulated CANopen path, or the fast bus-less axes) decide the probe:
+// forward kinematics gives the probe pose in the base frame, the placement carries it into the patient frame,
+// the soft-tissue model gives the contact force from the indentation and the skin's friction, and the B-mode
+// source images from that pose, shifted by the drag of the tissue that sticks to the probe. `CoupledRobot`
+// joins the two: it is the robot device the engine holds, the drives' own feedback plus the probe holder's
+// force reading.
 //
 // Threads: CoupledRobot::read runs on the control thread; it publishes the probe pose into a latest-value
 // slot that the ultrasound source takes on its own thread.
@@ -27,10 +27,15 @@
 
 namespace sonopilot::sim {
 
-/// Where the robot's home probe pose stands over the neck.
+/// Where the operator set the robot down. Its home pose (the centre of its workspace) stands over the neck
+/// near the CCA, and the sequence starts from a pose lateral to the artery and above the skin, as the seed
+/// paper's operator sets it (10-20 mm lateral, 5-20 mm above). Both are normal to the skin, the array along
+/// the neck.
 struct Placement {
-    double lateralOffsetMm = 15.0;  ///< from the CCA, away from the midline (the seed paper: 10-20 mm)
-    double heightMm = 12.0;         ///< above the skin, along its normal (the seed paper: 5-20 mm)
+    double homeLateralMm = 4.0;    ///< from the CCA, away from the midline
+    double homeHeightMm = 0.0;     ///< above the skin
+    double startLateralMm = 15.0;  ///< the Start pose
+    double startHeightMm = 12.0;
 };
 
 struct ProbeContact {
@@ -51,8 +56,10 @@ public:
     [[nodiscard]] const Subject& subject() const noexcept { return subject_; }
     [[nodiscard]] const Eigen::Isometry3d& baseFromPatient() const noexcept { return baseFromPatient_; }
     [[nodiscard]] const motion::Kinematics& kinematics() const noexcept { return kinematics_; }
-    /// The joint positions of the home pose, where the operator set the robot down.
+    /// The joint positions of the home pose, and of the Start pose the operator jogs the probe to.
     [[nodiscard]] devices::JointArray homeJoints() const;
+    [[nodiscard]] devices::JointArray startJoints() const;
+    [[nodiscard]] const Placement& placement() const noexcept { return placement_; }
     /// The probe pose in the robot base frame that puts the probe at `probe` in the patient frame.
     [[nodiscard]] Eigen::Isometry3d inBase(const ProbePose& probe) const;
 
@@ -65,6 +72,7 @@ public:
 
 private:
     Subject subject_;
+    Placement placement_;
     motion::Kinematics kinematics_;
     Eigen::Isometry3d baseFromPatient_;
     Eigen::Isometry3d lastProbeInBase_;

@@ -1,0 +1,38 @@
+#pragma once
+// What the probe sequence needs of one analysed B-mode frame: a small value that crosses from the analysis
+// workers to the control thread through a latest-value slot (no allocation, no pointers into the analyzer).
+
+#include <cstdint>
+
+#include "sonopilot/ultrasound/partial_cca.hpp"
+#include "sonopilot/ultrasound/results.hpp"
+
+namespace sonopilot::sequence {
+
+struct ImageFeedback {
+    std::uint64_t frameIndex = 0;
+    double frameS = 0.0;     ///< the source's time stamp of the frame
+    double analysedS = 0.0;  ///< when its analysis finished
+    bool ok = false;         ///< analysed; false for a corrupt or unreadable frame
+    // Contact (eq. 4) and partial contact
+    bool contactEvent = false;
+    bool tissueVisible = false;
+    ultrasound::Side gapSide = ultrasound::Side::None;  ///< a dark vertical band at this end of the image
+    // The CCA
+    bool vessel = false;  ///< a longitudinal section of a vessel
+    bool clear = false;   ///< penalty below 20% of the width
+    double diameterMm = 0.0;
+    double centreOffsetMm = 0.0;  ///< of the lumen's centre from the image's centre column, along probe x
+    double depthMm = 0.0;         ///< of the lumen's centre below the face
+    int intimaScore = 0;          ///< the far wall's (the paper's score)
+    bool partialCca = false;      ///< a wide locus of a small dark zone during this scan
+    std::uint32_t scanEpoch = 0;  ///< the scan the partial-CCA locus belongs to
+};
+
+/// Condenses one analysis. `spacingMm` is the working spacing of the analysis.
+[[nodiscard]] ImageFeedback feedbackFrom(const ultrasound::FrameAnalysis& analysis,
+                                         const ultrasound::PartialCcaResult& partial,
+                                         std::uint64_t frameIndex, double frameS, double analysedS,
+                                         std::uint32_t scanEpoch);
+
+}  // namespace sonopilot::sequence

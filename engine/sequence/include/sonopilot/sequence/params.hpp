@@ -1,0 +1,55 @@
+#pragma once
+// The probe sequence's distances, speeds, thresholds and timeouts (`sequence.*` in config). Defaults are the
+// seed paper's values where it gives one (b = 10 mm, c = 7.5 mm, three surface steps, the 7 mm press, 80% and
+// 50% of the best intima score); the others are our choices, each named as such in docs/sequence.md.
+
+namespace sonopilot::config {
+class Config;
+}
+
+namespace sonopilot::sequence {
+
+struct SequenceParams {
+    // Contact and the surface path (Fig. 5b)
+    double approachSpeedMmS = 4.0;        ///< moving down towards the skin
+    double moveSpeedMmS = 8.0;            ///< up and forward moves off the skin
+    double maxContactTravelMm = 30.0;     ///< down this far with no contact: give up
+    double scanIndentationMm = 2.0;       ///< pressed in below first contact while imaging
+    double surfaceUpMm = 10.0;            ///< b
+    double surfaceForwardMm = 7.5;        ///< c
+    int surfaceSteps = 3;                 ///< three steps: four surface points
+    double surfaceGainRadPerMm = 0.1;     ///< k in e = k (b - d); below the geometric 1/c = 0.133
+    double forwardSign = -1.0;            ///< forward is probe -y (towards the neck's midline) or +y
+    double partialContactRateDegS = 4.0;  ///< rotation towards a dark edge band
+    // CCA search (Fig. 6a)
+    double scanSpeedMmS = 3.0;
+    double yawStepDeg = 10.0;  ///< further search angles: +step, -step, +2 step, ...
+    int maxSearchAngles = 5;
+    // IJV test
+    double ijvPressMm = 7.0;
+    double ijvChangeThreshold = 0.3;  ///< relative diameter change that marks the compressible IJV
+    int maxIjvAttempts = 3;
+    double ijvExclusionMm = 4.0;  ///< path length either side of a rejected IJV not searched again
+    // Intima search (Fig. 6b) and hold
+    double intimaRangeMm = 2.5;  ///< y scan: +-this about where the CCA was found
+    double intimaSpeedMmS = 1.5;
+    double intimaRangeDeg = 6.0;  ///< z rotation scan
+    double intimaSpeedDegS = 3.0;
+    double intimaStopFraction = 0.8;  ///< stop on the way back at this fraction of the best score
+    double holdFraction = 0.5;        ///< hold while the score stays at or above this fraction
+    int maxIntimaAttempts = 3;
+    int holdLowFrames = 3;   ///< consecutive frames below the hold fraction that restart the intima search
+    int lostCcaFrames = 10;  ///< consecutive frames without the CCA that restart the CCA search
+    // Feedback freshness, timeouts, stop
+    double maxResultAgeS = 0.25;    ///< older analysis results are not used
+    double streamTimeoutS = 0.5;    ///< no usable frame for this long: the stream is lost
+    double stateTimeoutS = 40.0;    ///< any state but holding and paused
+    double timeBudgetS = 120.0;     ///< from Start to holding
+    double retractHeightMm = 20.0;  ///< above the skin contact, along the probe axis
+    double retractSpeedMmS = 10.0;
+};
+
+/// Reads `sequence.*`. Throws ConfigError for values the schema allows but that do not fit together.
+[[nodiscard]] SequenceParams sequenceParamsFromConfig(const config::Config& config);
+
+}  // namespace sonopilot::sequence

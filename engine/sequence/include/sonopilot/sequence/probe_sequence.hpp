@@ -1,0 +1,189 @@
+#pragma once
+// The autonomous probe sequence of the seed paper (section IV, Fig. 4-6), driven only by image feedback: an
+// explicit state machine with guarded transitions. It runs on the control thread: once per control cycle it
+// takes the newest analysis result (if a fresh one arrived) and the robot's state, and returns the probe pose
+// to command (T_base_probe), which then goes through the safety limiter like every other command. It never
+// blocks and allocates nothing after construction (transition reasons are fixed-size text).
+//
+// Probe frame: x along the array (image x), y elevation (across the neck when the array lies along it), z the
+// beam, into tissue. "Forward" along the surface is probe y times `forwardSign`.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "sonopilot/motion/safety_limiter.hpp"
+#include "sonopilot/sequence/feedback.hpp"
+#include "sonopilot/sequence/params.hpp"
+#include "sonopilot/sequence/surface_path.hpp"
+
+namespace sonopilot::sequence {
+
+enum class State {
+    Idle,          ///< waiting for Start
+    Contact,       ///< moving down until the image says contact
+    SurfacePath,   ///< up b, forward c, down to contact, rotate e = k(b - d); four surface points
+    CcaSearch,     ///< scanning along the path for a clear longitudinal CCA section
+    IjvTest,       ///< pressing to tell the compressible IJV from the CCA
+    IntimaSearch,  ///< scan and return across the CCA in y, then about z
+    Holding,       ///< holding while the intima score stays up
+    Paused,        ///< holding the pose on the operator's request
+    Manual,        ///< the joystick has the robot
+    Retracting,    ///< lifting off to the safe height (Stop, or a fault that allows it)
+    Stopped,       ///< retracted after Stop; Start again to rerun
+    Faulted,       ///< stopped by a fault; see the last transition
+};
+[[nodiscard]] const char* stateName(State state) noexcept;
+
+/// What the control thread hands the sequence each cycle.
+struct SequenceInput {
+    double tS = 0.0;
+    Eigen::Isometry3d setpoint = Eigen::Isometry3d::Identity();  ///< the limiter's, T_base_probe
+    bool robotReady = false;                                     ///< drives enabled and the limiter following
+    bool robotFaulted = false;  ///< the drives stopped themselves (fault, bus-off, quick stop)
+    bool manual = false;        ///< the joystick has the robot
+    std::uint64_t limiterRejections = 0;
+    std::optional<ImageFeedback> image;  ///< the newest analysis result, when one arrived since last cycle
+};
+
+struct SequenceOutput {
+    std::optional<Eigen::Isometry3d> target;         ///< T_base_probe to command; none: command nothing
+    std::optional<motion::SkinContact> skinContact;  ///< a new skin contact plane for the limiter
+    bool quickStop = false;                          ///< stop the drives now (a fault that allows no retract)
+};
+
+struct Transition {
+    State from = State::Idle;
+    State to = State::Idle;
+    double tS = 0.0;
+    std::array<char, 112> reason{};
+};
+
+class ProbeSequence {
+public:
+    explicit ProbeSequence(SequenceParams params = {});
+
+    // The operator's commands, taken on the control thread (the runtime forwards them from the GUI).
+    void start(double tS);
+    void stop(double tS);
+    void pause(double tS);
+    void resume(double tS);
+
+    SequenceOutput cycle(const SequenceInput& in);
+
+    [[nodiscard]] State state() const noexcept { return state_; }
+    [[nodiscard]] const std::vector<Transition>& transitions() const noexcept { return transitions_; }
+    [[nodiscard]] int ijvRejections() const noexcept { return ijvRejections_; }
+    [[nodiscard]] int bestIntimaScore() const noexcept { return bestScore_; }
+    [[nodiscard]] std::optional<double> firstHoldS() const noexcept { return firstHoldS_; }
+    [[nodiscard]] const SequenceParams& params() const noexcept { return params_; }
+    /// The scan the partial-CCA locus should belong to: the analysis restarts its tracking when it changes.
+    [[nodiscard]] std::uint32_t scanEpoch() const noexcept { return scanEpoch_; }
+    /// Why the sequence left its last state (the newest transition's reason).
+    [[nodiscard]] const char* lastReason() const noexcept;
+
+private:
+    enum class Phase {
+        None,
+        Down,
+        Press,
+        Up,
+        Forward,
+        Rotate,
+        Measure,
+        Settle,
+        Release,
+        ToStart,
+        Sweep,
+        Return
+    };
+    enum class Axis { Y, Z };
+
+    void enter(State next, double tS, const char* format, ...) __attribute__((format(printf, 4, 5)));
+    void fail(double tS, bool retract, const char* why);
+    void onContactFound(double tS, SequenceOutput& out);
+    bool moveToward(const Eigen::Isometry3d& goal, double mmPerS, double radPerS);
+    void beginCcaSearch(double tS, bool nextAngle);
+    void beginIntimaSearch(double tS);
+    void resumeFromImage(double tS);
+
+    void runContact(const SequenceInput& in, SequenceOutput& out);
+    void runSurfacePath(const SequenceInput& in, SequenceOutput& out);
+    void runCcaSearch(const SequenceInput& in);
+    void runIjvTest(const SequenceInput& in);
+    void runIntimaSearch(const SequenceInput& in);
+    void runHolding(const SequenceInput& in);
+    void runRetract(const SequenceInput& in);
+    /// Turns the command towards a dark edge band; returns the rotation applied about probe y (rad).
+    double applyPartialContact();
+    void setPhase(Phase phase);
+    [[nodiscard]] Eigen::Isometry3d pathPose(double s) const;
+    [[nodiscard]] bool excluded(double s) const;
+
+    SequenceParams params_;
+    State state_ = State::Idle;
+    Phase phase_ = Phase::None;
+    State pausedFrom_ = State::Idle;
+    double stateS_ = 0.0;  ///< when the state was entered (shifted by pauses)
+    double startS_ = 0.0;
+    double lastS_ = 0.0;
+    double dtS_ = 0.0;
+    double lastUsableS_ = 0.0;
+    double pausedAtS_ = 0.0;
+    std::uint64_t lastFrame_ = ~0ULL;
+    std::uint64_t rejectionsAtStart_ = 0;
+    std::optional<ImageFeedback> image_;                        ///< the fresh result of this cycle, if any
+    std::optional<ImageFeedback> newest_;                       ///< the newest usable result
+    Eigen::Isometry3d cmd_ = Eigen::Isometry3d::Identity();     ///< the commanded pose
+    Eigen::Isometry3d anchor_ = Eigen::Isometry3d::Identity();  ///< start of the current move
+    std::optional<motion::SkinContact> skin_;
+    double travelMm_ = 0.0;
+    double tiltRad_ = 0.0;  ///< partial-contact correction about probe y, on top of path poses
+    bool stopRequested_ = false;
+    bool startPending_ = false;
+    Phase pausedPhase_ = Phase::None;
+    double pausedStateS_ = 0.0;
+    Eigen::Isometry3d pausedAnchor_ = Eigen::Isometry3d::Identity();
+    double pausedTravel_ = 0.0;
+    double phaseS_ = 0.0;  ///< when the phase began
+    double contactTravelMm_ = 0.0;
+    double surfaceTurnRad_ = 0.0;
+    Eigen::Isometry3d surfaceGoal_ = Eigen::Isometry3d::Identity();  ///< the rotation's or the retract's goal
+    Eigen::Isometry3d pressTop_ = Eigen::Isometry3d::Identity();
+    double ijvChange_ = 0.0;
+    double ijvAfterMm_ = 0.0;
+    State afterRetract_ = State::Stopped;
+    // Surface path
+    SurfacePath path_;
+    // CCA search
+    double pathS_ = 0.0;
+    double scanDirection_ = -1.0;  ///< along the path parameter
+    int yawIndex_ = 0;
+    int anglesTried_ = 0;
+    double yawRad_ = 0.0;
+    std::uint32_t scanEpoch_ = 0;
+    std::array<double, 8> exclusions_{};  ///< path parameters of rejected IJVs
+    int exclusionCount_ = 0;
+    int ijvRejections_ = 0;
+    // IJV test
+    std::array<double, 8> diameters_{};
+    int diameterCount_ = 0;
+    int framesSeen_ = 0;
+    double diameterBeforeMm_ = 0.0;
+    // Intima search and hold
+    Axis axis_ = Axis::Y;
+    Eigen::Isometry3d centre_ = Eigen::Isometry3d::Identity();
+    double sweepPos_ = 0.0;  ///< mm (Y) or rad (Z) from the centre
+    int sweepMax_ = 0;
+    int intimaAttempts_ = 0;
+    int bestScore_ = 0;
+    int lowFrames_ = 0;
+    int lostFrames_ = 0;
+    std::optional<double> firstHoldS_;
+    std::vector<Transition> transitions_;
+};
+
+}  // namespace sonopilot::sequence

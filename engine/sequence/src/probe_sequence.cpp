@@ -1,0 +1,291 @@
+#include "sonopilot/sequence/probe_sequence.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+
+#include "sonopilot/core/log.hpp"
+#include "sonopilot/motion/kinematics.hpp"
+
+namespace sonopilot::sequence {
+namespace {
+
+constexpr log::Category kLog{"sequence"};
+constexpr std::size_t kMaxTransitions = 1024;
+constexpr double kArrivedMm = 0.02;  // a move has arrived
+constexpr double kArrivedRad = 0.0005;
+
+Eigen::Isometry3d translated(const Eigen::Isometry3d& pose, const Eigen::Vector3d& probeFrameMm) {
+    Eigen::Isometry3d p = pose;
+    p.translation() += pose.linear() * probeFrameMm;
+    return p;
+}
+
+}  // namespace
+
+const char* stateName(State state) noexcept {
+    switch (state) {
+        case State::Idle:
+            return "idle";
+        case State::Contact:
+            return "contact";
+        case State::SurfacePath:
+            return "surface_path";
+        case State::CcaSearch:
+            return "cca_search";
+        case State::IjvTest:
+            return "ijv_test";
+        case State::IntimaSearch:
+            return "intima_search";
+        case State::Holding:
+            return "holding";
+        case State::Paused:
+            return "paused";
+        case State::Manual:
+            return "manual";
+        case State::Retracting:
+            return "retracting";
+        case State::Stopped:
+            return "stopped";
+        case State::Faulted:
+            return "faulted";
+    }
+    return "?";
+}
+
+ProbeSequence::ProbeSequence(SequenceParams params) : params_(params) {
+    transitions_.reserve(kMaxTransitions);
+}
+
+const char* ProbeSequence::lastReason() const noexcept {
+    return transitions_.empty() ? "" : transitions_.back().reason.data();
+}
+
+void ProbeSequence::enter(State next, double tS, const char* format, ...) {
+    Transition t{.from = state_, .to = next, .tS = tS};
+    va_list args;
+    va_start(args, format);
+    std::vsnprintf(t.reason.data(), t.reason.size(), format, args);
+    va_end(args);
+    kLog.log(next == State::Faulted ? log::Level::Error : log::Level::Info, "%s -> %s at %.2f s: %s",
+             stateName(state_), stateName(next), tS - startS_, t.reason.data());
+    if (transitions_.size() < kMaxTransitions) {
+        transitions_.push_back(t);
+    }
+    state_ = next;
+    stateS_ = tS;
+    phase_ = Phase::None;
+    anchor_ = cmd_;
+    travelMm_ = 0.0;
+}
+
+void ProbeSequence::fail(double tS, bool retract, const char* why) {
+    if (retract) {
+        afterRetract_ = State::Faulted;
+        enter(State::Retracting, tS, "%s; retracting", why);
+    } else {
+        enter(State::Faulted, tS, "%s", why);
+    }
+}
+
+void ProbeSequence::start(double tS) {
+    if (state_ != State::Idle && state_ != State::Stopped && state_ != State::Faulted) {
+        return;  // already running
+    }
+    startS_ = tS;
+    lastS_ = tS;
+    lastUsableS_ = tS;
+    stopRequested_ = false;
+    skin_.reset();
+    path_.clear();
+    tiltRad_ = 0.0;
+    ijvRejections_ = 0;
+    exclusionCount_ = 0;
+    bestScore_ = 0;
+    firstHoldS_.reset();
+    newest_.reset();
+    transitions_.clear();
+    state_ = State::Idle;
+    phase_ = Phase::None;
+    // The pose comes from the first cycle's setpoint (the robot's), before any move.
+    phase_ = Phase::None;
+    pausedFrom_ = State::Idle;
+    yawIndex_ = 0;
+    yawRad_ = 0.0;
+    stateS_ = tS;
+    startPending_ = true;
+}
+
+void ProbeSequence::stop(double tS) {
+    if (state_ == State::Idle || state_ == State::Stopped || state_ == State::Faulted ||
+        state_ == State::Retracting) {
+        return;
+    }
+    stopRequested_ = true;
+    afterRetract_ = State::Stopped;
+    enter(State::Retracting, tS, "operator pressed Stop");
+}
+
+void ProbeSequence::pause(double tS) {
+    if (state_ == State::Idle || state_ == State::Stopped || state_ == State::Faulted ||
+        state_ == State::Paused || state_ == State::Retracting || state_ == State::Manual) {
+        return;
+    }
+    pausedFrom_ = state_;
+    pausedPhase_ = phase_;
+    pausedAtS_ = tS;
+    const double entered = stateS_;
+    const Eigen::Isometry3d anchor = anchor_;
+    const double travel = travelMm_;
+    enter(State::Paused, tS, "operator pressed Pause in %s", stateName(pausedFrom_));
+    pausedStateS_ = entered;
+    pausedAnchor_ = anchor;
+    pausedTravel_ = travel;
+}
+
+void ProbeSequence::resume(double tS) {
+    if (state_ != State::Paused) {
+        return;
+    }
+    const State back = pausedFrom_;
+    enter(back, tS, "operator resumed after %.1f s", tS - pausedAtS_);
+    // Back where it was: the same phase, the state's clock and the budget shifted by the pause.
+    phase_ = pausedPhase_;
+    stateS_ = pausedStateS_ + (tS - pausedAtS_);
+    startS_ += tS - pausedAtS_;
+    anchor_ = pausedAnchor_;
+    travelMm_ = pausedTravel_;
+    lastUsableS_ = tS;
+}
+
+bool ProbeSequence::moveToward(const Eigen::Isometry3d& goal, double mmPerS, double radPerS) {
+    motion::Twist step = motion::twistBetween(cmd_, goal);
+    const double mm = step.head<3>().norm();
+    const double rad = step.tail<3>().norm();
+    const double maxMm = mmPerS * dtS_;
+    const double maxRad = radPerS * dtS_;
+    const double scale = std::min({1.0, mm > maxMm ? maxMm / mm : 1.0, rad > maxRad ? maxRad / rad : 1.0});
+    step *= scale;
+    cmd_ = motion::applyTwist(cmd_, step);
+    return mm * (1.0 - scale) < kArrivedMm && rad * (1.0 - scale) < kArrivedRad;
+}
+
+void ProbeSequence::onContactFound(double tS, SequenceOutput& out) {
+    // The skin is where the probe was when the frame that showed contact was taken: the command has moved on
+    // by the approach speed times the frame's age since.
+    const double ageS = image_ ? std::max(0.0, tS - image_->frameS) : 0.0;
+    const double backMm = std::min(travelMm_, params_.approachSpeedMmS * ageS);
+    cmd_ = translated(cmd_, {0.0, 0.0, -backMm});
+    skin_ = motion::SkinContact{.pointMm = cmd_.translation(), .outwardNormal = -cmd_.linear().col(2)};
+    out.skinContact = skin_;
+}
+
+SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
+    SequenceOutput out;
+    dtS_ = std::clamp(in.tS - lastS_, 0.0, 0.02);
+    lastS_ = in.tS;
+    // Only results younger than the configured age, each once.
+    image_.reset();
+    if (in.image && in.image->frameIndex != lastFrame_ && in.tS - in.image->frameS <= params_.maxResultAgeS) {
+        lastFrame_ = in.image->frameIndex;
+        if (in.image->ok) {
+            image_ = in.image;
+            newest_ = in.image;
+            lastUsableS_ = in.tS;
+        }
+    }
+    if (startPending_) {
+        startPending_ = false;
+        if (!in.robotReady) {
+            enter(State::Faulted, in.tS, "Start refused: the robot is not enabled");
+            return out;
+        }
+        cmd_ = in.setpoint;
+        rejectionsAtStart_ = in.limiterRejections;
+        enter(State::Contact, in.tS, "operator pressed Start");
+    }
+    const bool active = state_ != State::Idle && state_ != State::Stopped && state_ != State::Faulted;
+    if (!active) {
+        return out;
+    }
+    // Faults first: the drives stopped themselves, the limiter refused a command, the image stream died.
+    if (in.robotFaulted || !in.robotReady) {
+        if (state_ != State::Manual) {
+            enter(State::Faulted, in.tS, "the robot stopped (%s)",
+                  in.robotFaulted ? "drive fault" : "not enabled");
+            out.quickStop = true;
+            return out;
+        }
+    }
+    if (in.limiterRejections > rejectionsAtStart_ && state_ != State::Retracting && state_ != State::Manual) {
+        rejectionsAtStart_ = in.limiterRejections;
+        fail(in.tS, true, "the safety limiter rejected a command");
+    }
+    if (state_ != State::Manual && state_ != State::Paused && in.tS - lastUsableS_ > params_.streamTimeoutS) {
+        if (state_ == State::Retracting) {
+            lastUsableS_ = in.tS;  // retracting needs no image
+        } else {
+            char why[96];
+            std::snprintf(why, sizeof why, "no usable B-mode frame for %.2f s (stream lost or corrupt)",
+                          in.tS - lastUsableS_);
+            fail(in.tS, true, why);
+        }
+    }
+    // The joystick takes over at once; handing back resumes at the step that fits the image.
+    if (in.manual && state_ != State::Manual) {
+        pausedFrom_ = state_;
+        enter(State::Manual, in.tS, "joystick took over in %s", stateName(state_));
+    }
+    if (state_ == State::Manual) {
+        cmd_ = in.setpoint;
+        if (!in.manual) {
+            resumeFromImage(in.tS);
+        }
+        return out;  // nothing commanded while the operator drives
+    }
+    // Timeouts.
+    const bool timed = state_ != State::Holding && state_ != State::Paused && state_ != State::Retracting;
+    if (timed && in.tS - stateS_ > params_.stateTimeoutS) {
+        char why[96];
+        std::snprintf(why, sizeof why, "%s timed out after %.0f s", stateName(state_), params_.stateTimeoutS);
+        fail(in.tS, true, why);
+    } else if (timed && !firstHoldS_ && in.tS - startS_ > params_.timeBudgetS) {
+        char why[96];
+        std::snprintf(why, sizeof why, "no hold within the %.0f s time budget", params_.timeBudgetS);
+        fail(in.tS, true, why);
+    }
+
+    switch (state_) {
+        case State::Contact:
+            runContact(in, out);
+            break;
+        case State::SurfacePath:
+            runSurfacePath(in, out);
+            break;
+        case State::CcaSearch:
+            runCcaSearch(in);
+            break;
+        case State::IjvTest:
+            runIjvTest(in);
+            break;
+        case State::IntimaSearch:
+            runIntimaSearch(in);
+            break;
+        case State::Holding:
+            runHolding(in);
+            break;
+        case State::Retracting:
+            runRetract(in);
+            break;
+        default:
+            break;
+    }
+    if (state_ == State::Faulted || state_ == State::Stopped) {
+        return out;
+    }
+    out.target = cmd_;
+    return out;
+}
+
+}  // namespace sonopilot::sequence

@@ -1,0 +1,421 @@
+// The states of the probe sequence, one function each; the state machine's frame (transitions, faults,
+// operator commands, timeouts) is in probe_sequence.cpp.
+
+#include <algorithm>
+#include <cmath>
+
+#include "sonopilot/sequence/probe_sequence.hpp"
+
+namespace sonopilot::sequence {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr int kDiameterFrames = 3;         // frames whose median diameter the IJV test compares
+constexpr int kPressedFrames = 5;          // frames looked at under the press
+constexpr double kSettleS = 0.3;           // after the press, before measuring
+constexpr double kTurnRadS = 10.0 * kDeg;  // rotation speed of moves that are not scans
+
+Eigen::Isometry3d translated(const Eigen::Isometry3d& pose, const Eigen::Vector3d& probeFrameMm) {
+    Eigen::Isometry3d p = pose;
+    p.translation() += pose.linear() * probeFrameMm;
+    return p;
+}
+
+Eigen::Isometry3d rotated(const Eigen::Isometry3d& pose, const Eigen::Vector3d& probeAxis, double rad) {
+    Eigen::Isometry3d p = pose;
+    p.linear() = pose.linear() * Eigen::AngleAxisd(rad, probeAxis).toRotationMatrix();
+    return p;
+}
+
+double median(std::array<double, 8> v, int n) {
+    std::sort(v.begin(), v.begin() + n);
+    return n % 2 == 1 ? v[static_cast<std::size_t>(n / 2)]
+                      : 0.5 * (v[static_cast<std::size_t>(n / 2 - 1)] + v[static_cast<std::size_t>(n / 2)]);
+}
+
+// Search angles about the beam: 0, +step, -step, +2 step, -2 step, ...
+double yawFor(int index, double stepDeg) {
+    const int k = (index + 1) / 2;
+    return (index % 2 == 1 ? 1.0 : -1.0) * k * stepDeg * kDeg;
+}
+
+}  // namespace
+
+void ProbeSequence::setPhase(Phase phase) {
+    phase_ = phase;
+    phaseS_ = lastS_;
+    anchor_ = cmd_;
+    travelMm_ = 0.0;
+}
+
+double ProbeSequence::applyPartialContact() {
+    // A dark vertical band at one end of the image: that end of the array is off the skin. Turn about the
+    // elevation axis (probe y) to press it down (Fig. 5a): a gap on the left (probe -x) turns positively.
+    if (!newest_ || lastS_ - newest_->frameS > params_.maxResultAgeS ||
+        newest_->gapSide == ultrasound::Side::None) {
+        return 0.0;
+    }
+    const double sign = newest_->gapSide == ultrasound::Side::Left ? 1.0 : -1.0;
+    const double step = sign * params_.partialContactRateDegS * kDeg * dtS_;
+    tiltRad_ += step;
+    cmd_ = rotated(cmd_, Eigen::Vector3d::UnitY(), step);
+    return step;
+}
+
+bool ProbeSequence::excluded(double s) const {
+    for (int i = 0; i < exclusionCount_; ++i) {
+        if (std::abs(s - exclusions_[static_cast<std::size_t>(i)]) * path_.mmPerUnit(s) <
+            params_.ijvExclusionMm) {
+            return true;
+        }
+    }
+    return false;
+}
+
+Eigen::Isometry3d ProbeSequence::pathPose(double s) const {
+    const Eigen::Isometry3d pressed = translated(path_.at(s), {0.0, 0.0, params_.scanIndentationMm});
+    return rotated(rotated(pressed, Eigen::Vector3d::UnitZ(), yawRad_), Eigen::Vector3d::UnitY(), tiltRad_);
+}
+
+void ProbeSequence::runContact(const SequenceInput& in, SequenceOutput& out) {
+    if (phase_ == Phase::None || phase_ == Phase::Down) {
+        phase_ = Phase::Down;
+        const double step = params_.approachSpeedMmS * dtS_;
+        cmd_ = translated(cmd_, {0.0, 0.0, step});
+        travelMm_ += step;
+        if (image_ && (image_->contactEvent || image_->tissueVisible)) {
+            const double travelled = travelMm_;
+            onContactFound(in.tS, out);
+            path_.clear();
+            path_.add(cmd_);
+            setPhase(Phase::Press);
+            contactTravelMm_ = travelled;
+        } else if (travelMm_ > params_.maxContactTravelMm) {
+            char why[96];
+            std::snprintf(why, sizeof why, "no skin contact within %.0f mm", params_.maxContactTravelMm);
+            fail(in.tS, true, why);
+        }
+        return;
+    }
+    applyPartialContact();
+    if (moveToward(translated(anchor_, {0.0, 0.0, params_.scanIndentationMm}), params_.approachSpeedMmS,
+                   kTurnRadS)) {
+        enter(State::SurfacePath, in.tS, "skin contact after %.1f mm", contactTravelMm_);
+        setPhase(Phase::Up);
+    }
+}
+
+void ProbeSequence::runSurfacePath(const SequenceInput& in, SequenceOutput& out) {
+    const Eigen::Isometry3d last = path_.at(path_.end());
+    switch (phase_) {
+        case Phase::None:
+        case Phase::Up:
+            phase_ = Phase::Up;
+            if (moveToward(translated(last, {0.0, 0.0, -params_.surfaceUpMm}), params_.moveSpeedMmS,
+                           kTurnRadS)) {
+                setPhase(Phase::Forward);
+            }
+            break;
+        case Phase::Forward:
+            if (moveToward(translated(anchor_, {0.0, params_.forwardSign * params_.surfaceForwardMm, 0.0}),
+                           params_.moveSpeedMmS, kTurnRadS)) {
+                setPhase(Phase::Down);
+            }
+            break;
+        case Phase::Down: {
+            const double step = params_.approachSpeedMmS * dtS_;
+            cmd_ = translated(cmd_, {0.0, 0.0, step});
+            travelMm_ += step;
+            if (image_ && (image_->contactEvent || image_->tissueVisible)) {
+                onContactFound(in.tS, out);
+                // d: how far down the skin was from the top of the step; e = k (d - b) about probe x,
+                // signed so that the beam turns to the surface's new normal.
+                const double d = std::max(
+                    0.0, travelMm_ - params_.approachSpeedMmS * std::max(0.0, in.tS - image_->frameS));
+                surfaceTurnRad_ =
+                    params_.forwardSign * params_.surfaceGainRadPerMm * (d - params_.surfaceUpMm);
+                setPhase(Phase::Rotate);
+                surfaceGoal_ = rotated(cmd_, Eigen::Vector3d::UnitX(), surfaceTurnRad_);
+            } else if (travelMm_ > params_.surfaceUpMm + params_.maxContactTravelMm) {
+                fail(in.tS, true, "lost the skin along the surface path");
+            }
+            break;
+        }
+        case Phase::Rotate:
+            if (moveToward(surfaceGoal_, params_.moveSpeedMmS, kTurnRadS)) {
+                path_.add(cmd_);
+                if (path_.size() >= params_.surfaceSteps + 1) {
+                    pathS_ = path_.end();
+                    scanDirection_ = -1.0;
+                    yawIndex_ = 0;
+                    anglesTried_ = 0;
+                    beginCcaSearch(in.tS, false);
+                } else {
+                    setPhase(Phase::Up);
+                }
+            }
+            break;
+        default:
+            break;
+    }
+}
+
+void ProbeSequence::beginCcaSearch(double tS, bool nextAngle) {
+    if (nextAngle) {
+        ++yawIndex_;
+        scanDirection_ = -scanDirection_;  // scan back along the path at the new angle
+    }
+    if (++anglesTried_ > params_.maxSearchAngles) {
+        char why[96];
+        std::snprintf(why, sizeof why, "no clear CCA section at %d search angles", params_.maxSearchAngles);
+        fail(tS, true, why);
+        return;
+    }
+    yawRad_ = yawFor(yawIndex_, params_.yawStepDeg);
+    ++scanEpoch_;
+    enter(State::CcaSearch, tS, "scanning the path at %+.0f deg (angle %d of %d)", yawRad_ / kDeg,
+          anglesTried_, params_.maxSearchAngles);
+    setPhase(Phase::ToStart);
+}
+
+void ProbeSequence::runCcaSearch(const SequenceInput& in) {
+    applyPartialContact();
+    if (phase_ == Phase::ToStart || phase_ == Phase::None) {
+        if (moveToward(pathPose(pathS_), params_.moveSpeedMmS, kTurnRadS)) {
+            setPhase(Phase::Sweep);
+        }
+        return;
+    }
+    const double endS = scanDirection_ < 0.0 ? 0.0 : path_.end();
+    pathS_ += scanDirection_ * params_.scanSpeedMmS * dtS_ / path_.mmPerUnit(pathS_);
+    pathS_ = std::clamp(pathS_, 0.0, path_.end());
+    (void)moveToward(pathPose(pathS_), 2.0 * params_.scanSpeedMmS, kTurnRadS);
+    if (image_ && in.tS - phaseS_ > params_.maxResultAgeS) {
+        if (image_->vessel && image_->clear && !excluded(pathS_)) {
+            diameterCount_ = 0;
+            framesSeen_ = 0;
+            enter(State::IjvTest, in.tS,
+                  "clear longitudinal section, diameter %.1f mm, at %.1f mm along the path",
+                  image_->diameterMm, pathS_ * path_.mmPerUnit(pathS_));
+            setPhase(Phase::Measure);
+            return;
+        }
+        if (image_->partialCca && image_->scanEpoch == scanEpoch_) {
+            beginCcaSearch(in.tS, true);
+            return;
+        }
+    }
+    if (pathS_ == endS) {
+        beginCcaSearch(in.tS, true);
+    }
+}
+
+void ProbeSequence::runIjvTest(const SequenceInput& in) {
+    applyPartialContact();
+    switch (phase_) {
+        case Phase::None:
+        case Phase::Measure:
+            if (image_) {
+                ++framesSeen_;
+                if (image_->vessel) {
+                    diameters_[static_cast<std::size_t>(diameterCount_++)] = image_->diameterMm;
+                }
+            }
+            if (diameterCount_ >= kDiameterFrames) {
+                diameterBeforeMm_ = median(diameters_, diameterCount_);
+                setPhase(Phase::Press);
+            } else if (framesSeen_ >= 2 * kDiameterFrames) {
+                enter(State::CcaSearch, in.tS, "the vessel did not stay in view; searching on");
+                setPhase(Phase::Sweep);
+            }
+            break;
+        case Phase::Press:
+            if (moveToward(translated(anchor_, {0.0, 0.0, params_.ijvPressMm}), params_.approachSpeedMmS,
+                           kTurnRadS)) {
+                pressTop_ = anchor_;
+                setPhase(Phase::Settle);
+                diameterCount_ = 0;
+                framesSeen_ = 0;
+            }
+            break;
+        case Phase::Settle:
+            if (image_ && in.tS - phaseS_ > kSettleS) {
+                ++framesSeen_;
+                if (image_->vessel) {
+                    diameters_[static_cast<std::size_t>(diameterCount_++)] = image_->diameterMm;
+                }
+            }
+            if (framesSeen_ >= kPressedFrames) {
+                const double after = diameterCount_ >= 2 ? median(diameters_, diameterCount_) : 0.0;
+                ijvChange_ = diameterBeforeMm_ > 0.0 ? (diameterBeforeMm_ - after) / diameterBeforeMm_ : 1.0;
+                ijvAfterMm_ = after;
+                setPhase(Phase::Release);
+            }
+            break;
+        case Phase::Release:
+            if (moveToward(pressTop_, params_.approachSpeedMmS, kTurnRadS)) {
+                if (ijvChange_ > params_.ijvChangeThreshold) {
+                    ++ijvRejections_;
+                    if (exclusionCount_ < static_cast<int>(exclusions_.size())) {
+                        exclusions_[static_cast<std::size_t>(exclusionCount_++)] = pathS_;
+                    }
+                    if (ijvRejections_ >= params_.maxIjvAttempts) {
+                        char why[96];
+                        std::snprintf(why, sizeof why, "%d compressible vessels (IJV) and no CCA",
+                                      ijvRejections_);
+                        fail(in.tS, true, why);
+                        return;
+                    }
+                    ++scanEpoch_;
+                    enter(
+                        State::CcaSearch, in.tS,
+                        "IJV: diameter %.1f -> %.1f mm (%.0f%%) under the %.0f mm press; searching beyond it",
+                        diameterBeforeMm_, ijvAfterMm_, 100.0 * ijvChange_, params_.ijvPressMm);
+                    setPhase(Phase::Sweep);
+                } else {
+                    beginIntimaSearch(in.tS);
+                }
+            }
+            break;
+        default:
+            break;
+    }
+}
+
+void ProbeSequence::beginIntimaSearch(double tS) {
+    axis_ = Axis::Y;
+    centre_ = cmd_;
+    sweepPos_ = 0.0;
+    sweepMax_ = 0;
+    intimaAttempts_ = 0;
+    bestScore_ = 0;
+    if (state_ == State::IjvTest) {
+        enter(State::IntimaSearch, tS, "CCA: diameter %.1f -> %.1f mm (%.0f%%) under the press",
+              diameterBeforeMm_, ijvAfterMm_, 100.0 * ijvChange_);
+    } else {
+        enter(State::IntimaSearch, tS, "searching the intima");
+    }
+    setPhase(Phase::ToStart);
+}
+
+void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
+    const double turned = applyPartialContact();
+    centre_ = rotated(centre_, Eigen::Vector3d::UnitY(), turned);
+    const bool y = axis_ == Axis::Y;
+    const double range = y ? params_.intimaRangeMm : params_.intimaRangeDeg * kDeg;
+    const double speed = y ? params_.intimaSpeedMmS : params_.intimaSpeedDegS * kDeg;
+    const auto poseAt = [&](double pos) {
+        return y ? translated(centre_, {0.0, pos, 0.0}) : rotated(centre_, Eigen::Vector3d::UnitZ(), pos);
+    };
+    // Scores count only from frames taken after the phase began.
+    const bool scored = image_ && image_->frameS >= phaseS_;
+    switch (phase_) {
+        case Phase::None:
+        case Phase::ToStart:
+            sweepPos_ = std::max(-range, sweepPos_ - 2.0 * speed * dtS_);
+            if (moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS) &&
+                sweepPos_ <= -range) {
+                sweepMax_ = 0;
+                setPhase(Phase::Sweep);
+            }
+            break;
+        case Phase::Sweep:
+            sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
+            (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
+            if (scored && image_->vessel) {
+                sweepMax_ = std::max(sweepMax_, image_->intimaScore);
+            }
+            if (sweepPos_ >= range) {
+                if (sweepMax_ <= 0) {
+                    if (++intimaAttempts_ > params_.maxIntimaAttempts) {
+                        beginCcaSearch(in.tS, false);
+                        return;
+                    }
+                    setPhase(Phase::ToStart);
+                } else {
+                    setPhase(Phase::Return);
+                }
+            }
+            break;
+        case Phase::Return: {
+            sweepPos_ = std::max(-range, sweepPos_ - speed * dtS_);
+            (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
+            const int stopAt = static_cast<int>(std::ceil(params_.intimaStopFraction * sweepMax_));
+            if (scored && image_->vessel && image_->intimaScore >= stopAt) {
+                bestScore_ = std::max(bestScore_, sweepMax_);
+                centre_ = cmd_;
+                sweepPos_ = 0.0;
+                intimaAttempts_ = 0;
+                if (y) {
+                    axis_ = Axis::Z;
+                    setPhase(Phase::ToStart);
+                } else {
+                    lowFrames_ = 0;
+                    lostFrames_ = 0;
+                    if (!firstHoldS_) {
+                        firstHoldS_ = in.tS;
+                    }
+                    enter(State::Holding, in.tS, "intima score %d, %.0f%% of the best %d",
+                          image_->intimaScore, 100.0 * image_->intimaScore / std::max(1, bestScore_),
+                          bestScore_);
+                }
+            } else if (sweepPos_ <= -range) {
+                if (++intimaAttempts_ > params_.maxIntimaAttempts) {
+                    beginCcaSearch(in.tS, false);
+                    return;
+                }
+                sweepMax_ = 0;
+                setPhase(Phase::Sweep);
+            }
+            break;
+        }
+        default:
+            break;
+    }
+}
+
+void ProbeSequence::runHolding(const SequenceInput& in) {
+    applyPartialContact();
+    if (!image_) {
+        return;
+    }
+    lostFrames_ = image_->vessel ? 0 : lostFrames_ + 1;
+    const bool low = image_->vessel && image_->intimaScore < params_.holdFraction * bestScore_;
+    lowFrames_ = low ? lowFrames_ + 1 : (image_->vessel ? 0 : lowFrames_);
+    if (lostFrames_ >= params_.lostCcaFrames) {
+        anglesTried_ = 0;
+        beginCcaSearch(in.tS, false);
+    } else if (lowFrames_ >= params_.holdLowFrames) {
+        beginIntimaSearch(in.tS);
+    }
+}
+
+void ProbeSequence::runRetract(const SequenceInput& in) {
+    if (phase_ == Phase::None) {
+        const double depth = skin_ ? std::max(0.0, skin_->depthMm(cmd_.translation())) : 0.0;
+        surfaceGoal_ = translated(cmd_, {0.0, 0.0, -(params_.retractHeightMm + depth)});
+        setPhase(Phase::Up);
+    }
+    if (moveToward(surfaceGoal_, params_.retractSpeedMmS, kTurnRadS)) {
+        enter(afterRetract_, in.tS, "retracted %.0f mm above the skin", params_.retractHeightMm);
+    }
+}
+
+void ProbeSequence::resumeFromImage(double tS) {
+    const bool fresh = newest_ && tS - newest_->frameS <= params_.maxResultAgeS;
+    if (fresh && newest_->vessel && newest_->clear) {
+        beginIntimaSearch(tS);
+    } else if (fresh && newest_->tissueVisible && path_.size() >= 2) {
+        anglesTried_ = 0;
+        beginCcaSearch(tS, false);
+    } else if (fresh && newest_->tissueVisible) {
+        path_.clear();
+        path_.add(cmd_);
+        enter(State::SurfacePath, tS, "joystick handed back in contact: recording the surface path");
+        setPhase(Phase::Up);
+    } else {
+        enter(State::Contact, tS, "joystick handed back off the skin: approaching");
+    }
+}
+
+}  // namespace sonopilot::sequence
