@@ -2,9 +2,9 @@ configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/sonopilot/ve
 
 add_library(sonopilot_cli STATIC
   cli/dispatcher.cpp cli/session_log.cpp cli/config_command.cpp cli/bench_command.cpp cli/selfcheck_command.cpp
-  cli/detect_command.cpp cli/simulate_command.cpp)
+  cli/detect_command.cpp cli/simulate_command.cpp cli/scan_command.cpp)
 target_include_directories(sonopilot_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(sonopilot_cli PUBLIC Qt6::Core Sonopilot::Core Sonopilot::Devices Sonopilot::Ultrasound Sonopilot::Sim Sonopilot::Bench opencv_imgcodecs opencv_imgproc)
+target_link_libraries(sonopilot_cli PUBLIC Qt6::Core Sonopilot::Core Sonopilot::Devices Sonopilot::Ultrasound Sonopilot::Sim Sonopilot::Runtime Sonopilot::Bench opencv_imgcodecs opencv_imgproc)
 sonopilot_target_defaults(sonopilot_cli)
 
 add_executable(sonopilot main.cpp)
@@ -17,7 +17,7 @@ qt_add_translations(sonopilot
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cli/dispatcher.cpp
           ${CMAKE_CURRENT_SOURCE_DIR}/cli/config_command.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_command.cpp
           ${CMAKE_CURRENT_SOURCE_DIR}/cli/selfcheck_command.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cli/detect_command.cpp
-          ${CMAKE_CURRENT_SOURCE_DIR}/cli/simulate_command.cpp
+          ${CMAKE_CURRENT_SOURCE_DIR}/cli/simulate_command.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cli/scan_command.cpp
   RESOURCE_PREFIX /i18n
   LUPDATE_OPTIONS -no-obsolete)
 

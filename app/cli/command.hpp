@@ -48,6 +48,7 @@ std::unique_ptr<Command> makeBenchCommand();
 std::unique_ptr<Command> makeSelfCheckCommand();
 std::unique_ptr<Command> makeDetectCommand();
 std::unique_ptr<Command> makeSimulateCommand();
+std::unique_ptr<Command> makeScanCommand();
 
 /// Runs `sonopilot` with the given arguments (argv[0] first) and returns the exit status.
 int dispatch(const QStringList& arguments, QTextStream& out, QTextStream& err);

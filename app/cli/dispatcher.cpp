@@ -20,6 +20,7 @@ public:
         commands_.push_back(makeSelfCheckCommand());
         commands_.push_back(makeDetectCommand());
         commands_.push_back(makeSimulateCommand());
+        commands_.push_back(makeScanCommand());
     }
 
     int run(const QStringList& arguments) {

@@ -5,25 +5,23 @@
 
 #include <QtTest>
 
+#include "sonopilot/core/clock.hpp"
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/latest.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
 #include "sonopilot/runtime/control_loop.hpp"
 #include "sonopilot/runtime/joints.hpp"
-#include "support/scripted_clock.hpp"
 
 using namespace sonopilot;
 using namespace sonopilot::runtime;
 
 namespace {
 
-using test::ScriptedClock;
-
 struct Rig {
     devices::SimulatedCanRobot robot;
     motion::SafetyLimiter limiter{motion::Kinematics(motion::makeGeometry({})),
                                   motion::defaultLimits(motion::Mechanism::Ups)};
-    ScriptedClock clock;
+    VirtualClock clock;
     ControlLoop loop;
     double deadline = 0.005;
 

@@ -7,13 +7,13 @@
 
 #include <opencv2/core.hpp>
 
+#include "sonopilot/core/clock.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
 #include "sonopilot/devices/simulated_drives.hpp"
 #include "sonopilot/runtime/control_loop.hpp"
 #include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/ultrasound_source.hpp"
 #include "sonopilot/sim/virtual_patient.hpp"
-#include "support/scripted_clock.hpp"
 
 using namespace sonopilot;
 using devices::JointArray;
@@ -223,7 +223,7 @@ private slots:
         sim::CoupledRobot robot(makeDrives("sim", patient->homeJoints()), patient);
         motion::SafetyLimiter limiter{motion::Kinematics(geometry),
                                       motion::defaultLimits(motion::Mechanism::Ups)};
-        test::ScriptedClock clock;
+        VirtualClock clock;
         runtime::ControlLoop loop(robot, limiter, clock, runtime::ControlSettings{.realtimePriority = false});
         robot.enable(0.0);
         double deadline = kCycleS;

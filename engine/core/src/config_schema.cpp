@@ -73,7 +73,8 @@ void addSequenceKeys(Schema& s) {
     s.add(number("sequence.search_yaw_step_deg", 10.0, 1.0, 20.0,
                  "CCA search: step between search angles about the beam (0, +step, -step, ...)."));
     s.add(integer("sequence.max_search_angles", 5, 1, 9, "CCA search: angles tried before giving up."));
-    s.add(number("sequence.ijv_press_mm", 7.0, 1.0, 9.0, "IJV test: press depth (paper: 7 mm)."));
+    s.add(number("sequence.ijv_press_mm", 7.0, 1.0, 9.0,
+                 "IJV test: press until the face is this far below the skin (paper: 7 mm)."));
     s.add(number("sequence.ijv_change_threshold", 0.3, 0.05, 0.9,
                  "IJV test: relative diameter change under the press that marks the IJV."));
     s.add(integer(

@@ -281,6 +281,10 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
         default:
             break;
     }
+    if (skinOut_) {
+        out.skinContact = skinOut_;
+        skinOut_.reset();
+    }
     if (state_ == State::Faulted || state_ == State::Stopped) {
         return out;
     }

@@ -14,6 +14,10 @@ constexpr int kDiameterFrames = 3;         // frames whose median diameter the I
 constexpr int kPressedFrames = 5;          // frames looked at under the press
 constexpr double kSettleS = 0.3;           // after the press, before measuring
 constexpr double kTurnRadS = 10.0 * kDeg;  // rotation speed of moves that are not scans
+constexpr int kIntimaPasses = 2;           // z (alignment), then y (the intima)
+constexpr double kAlignFraction = 0.97;
+constexpr int kMaxRecentres = 2;  // y: scans moved on towards a score still rising at the range's end    //
+                                  // z: stop on the way back at this fraction of the widest lumen
 
 Eigen::Isometry3d translated(const Eigen::Isometry3d& pose, const Eigen::Vector3d& probeFrameMm) {
     Eigen::Isometry3d p = pose;
@@ -43,6 +47,7 @@ double yawFor(int index, double stepDeg) {
 
 void ProbeSequence::setPhase(Phase phase) {
     phase_ = phase;
+    recentCount_ = 0;
     phaseS_ = lastS_;
     anchor_ = cmd_;
     travelMm_ = 0.0;
@@ -200,12 +205,11 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
             setPhase(Phase::Measure);
             return;
         }
-        if (image_->partialCca && image_->scanEpoch == scanEpoch_) {
-            beginCcaSearch(in.tS, true);
-            return;
-        }
+        partialSeen_ = partialSeen_ || (image_->partialCca && image_->scanEpoch == scanEpoch_);
     }
     if (pathS_ == endS) {
+        // Nothing clear along the path at this angle. A wide locus of a small dark zone (a partial CCA) says
+        // the artery was crossed at an angle: either way, the next search angle.
         beginCcaSearch(in.tS, true);
     }
 }
@@ -223,6 +227,14 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
             }
             if (diameterCount_ >= kDiameterFrames) {
                 diameterBeforeMm_ = median(diameters_, diameterCount_);
+                // The skin here is the path's contact pose: the press and the limiter's indentation limit
+                // count from it.
+                {
+                    const Eigen::Isometry3d skin = path_.at(pathS_);
+                    skin_ = motion::SkinContact{.pointMm = skin.translation(),
+                                                .outwardNormal = -skin.linear().col(2)};
+                    skinOut_ = skin_;
+                }
                 setPhase(Phase::Press);
             } else if (framesSeen_ >= 2 * kDiameterFrames) {
                 enter(State::CcaSearch, in.tS, "the vessel did not stay in view; searching on");
@@ -230,8 +242,11 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
             }
             break;
         case Phase::Press:
-            if (moveToward(translated(anchor_, {0.0, 0.0, params_.ijvPressMm}), params_.approachSpeedMmS,
-                           kTurnRadS)) {
+            // Down until the face is ijv_press_mm below the skin (the seed paper's 7 mm press).
+            if (moveToward(translated(anchor_, {0.0, 0.0,
+                                                params_.ijvPressMm -
+                                                    std::max(0.0, skin_->depthMm(anchor_.translation()))}),
+                           params_.approachSpeedMmS, kTurnRadS)) {
                 pressTop_ = anchor_;
                 setPhase(Phase::Settle);
                 diameterCount_ = 0;
@@ -283,7 +298,9 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
 }
 
 void ProbeSequence::beginIntimaSearch(double tS) {
-    axis_ = Axis::Y;
+    axis_ = Axis::Z;
+    recentred_ = 0;
+    intimaPass_ = 0;
     centre_ = cmd_;
     sweepPos_ = 0.0;
     sweepMax_ = 0;
@@ -301,17 +318,32 @@ void ProbeSequence::beginIntimaSearch(double tS) {
 void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     const double turned = applyPartialContact();
     centre_ = rotated(centre_, Eigen::Vector3d::UnitY(), turned);
+    // Two passes: z aligns the array with the artery, then a y scan and return finds the intima (the paper
+    // has y, then z; z first is our choice, see below).
     const bool y = axis_ == Axis::Y;
     const double range = y ? params_.intimaRangeMm : params_.intimaRangeDeg * kDeg;
     const double speed = y ? params_.intimaSpeedMmS : params_.intimaSpeedDegS * kDeg;
     const auto poseAt = [&](double pos) {
         return y ? translated(centre_, {0.0, pos, 0.0}) : rotated(centre_, Eigen::Vector3d::UnitZ(), pos);
     };
-    // Scores count only from frames taken after the phase began.
-    const bool scored = image_ && image_->frameS >= phaseS_;
+    // The z scan aligns the array with the artery: aligned, the lumen is widest across the whole image,
+    // wherever the plane cuts it, while the intima score is flat until the plane is also on the axis. The y
+    // scan then finds the intima. (The paper scores both with the intima; this z criterion is our choice.)
+    // Each value is the median of the phase's last three frames, against speckle.
+    int metric = 0;
+    const bool scored = image_ && image_->frameS >= phaseS_ && image_->vessel;
+    if (scored) {
+        recent_[recentCount_++ % recent_.size()] =
+            y ? image_->intimaScore : static_cast<int>(std::lround(100.0 * image_->diameterMm));
+        std::array<int, 3> v = recent_;
+        const auto n = static_cast<std::ptrdiff_t>(std::min<std::size_t>(recentCount_, v.size()));
+        std::sort(v.begin(), v.begin() + n);
+        metric = v[static_cast<std::size_t>(n / 2)];
+    }
     switch (phase_) {
         case Phase::None:
         case Phase::ToStart:
+            maxAt_ = -range;
             sweepPos_ = std::max(-range, sweepPos_ - 2.0 * speed * dtS_);
             if (moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS) &&
                 sweepPos_ <= -range) {
@@ -322,10 +354,19 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
         case Phase::Sweep:
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-            if (scored && image_->vessel) {
-                sweepMax_ = std::max(sweepMax_, image_->intimaScore);
+            if (scored && metric > sweepMax_) {
+                sweepMax_ = metric;
+                maxAt_ = sweepPos_;
             }
             if (sweepPos_ >= range) {
+                if (sweepMax_ > 0 && y && maxAt_ > 0.7 * range && recentred_ < kMaxRecentres) {
+                    // The score was still rising at the end: the artery lies beyond; scan again about there.
+                    ++recentred_;
+                    centre_ = poseAt(maxAt_);
+                    sweepPos_ = 0.0;
+                    setPhase(Phase::ToStart);
+                    break;
+                }
                 if (sweepMax_ <= 0) {
                     if (++intimaAttempts_ > params_.maxIntimaAttempts) {
                         beginCcaSearch(in.tS, false);
@@ -340,14 +381,18 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
         case Phase::Return: {
             sweepPos_ = std::max(-range, sweepPos_ - speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-            const int stopAt = static_cast<int>(std::ceil(params_.intimaStopFraction * sweepMax_));
-            if (scored && image_->vessel && image_->intimaScore >= stopAt) {
-                bestScore_ = std::max(bestScore_, sweepMax_);
+            const int stopAt =
+                static_cast<int>(std::ceil((y ? params_.intimaStopFraction : kAlignFraction) * sweepMax_));
+            if (scored && metric >= stopAt) {
+                if (y) {
+                    bestScore_ = std::max(bestScore_, sweepMax_);
+                }
                 centre_ = cmd_;
                 sweepPos_ = 0.0;
                 intimaAttempts_ = 0;
-                if (y) {
-                    axis_ = Axis::Z;
+                if (++intimaPass_ < kIntimaPasses) {
+                    axis_ = Axis::Y;
+                    sweepMax_ = 0;
                     setPhase(Phase::ToStart);
                 } else {
                     lowFrames_ = 0;

@@ -18,8 +18,8 @@ constexpr float kFat = 0.12F;
 constexpr float kMuscle = 0.22F;
 constexpr float kDeep = 0.20F;
 constexpr float kBlood = 0.016F;
-constexpr float kIntima = 0.35F;
-constexpr float kMedia = 0.08F;
+constexpr float kIntima = 0.03F;  // off axis the intima and media are nearly as dark as blood: the LI line is
+constexpr float kMedia = 0.03F;   // the specular echo, seen only where the interface faces the beam
 constexpr float kAdventitia = 1.0F;
 constexpr float kVeinWall = 0.40F;
 constexpr float kThyroid = 0.45F;
@@ -32,8 +32,10 @@ constexpr float kSpecularMa = 2.0F;
 constexpr float kAirInterface = 4.0F;
 constexpr float kBoneSurface = 4.0F;
 constexpr float kShadow = 0.03F;  // what is left behind air or bone (reverberation)
-constexpr double kSpecularWidthRad =
-    0.105;  // 6 degrees: the interface must face the beam within a few degrees
+// 3 degrees: a smooth interface reflects back into the array only while it faces the beam within about the
+// diffraction angle of the elevation aperture (lambda / D = 0.12 mm / 4 mm, some 2 degrees); so the double
+// line shows only within about 0.4 mm of the artery's axis, as the seed paper reports.
+constexpr double kSpecularWidthRad = 0.0524;
 constexpr double kDeformationDepthMm = 12.0;  // the probe's indentation decays with this depth into tissue
 constexpr double kTgcDbCmMhz = 0.65;     // TGC as a sonographer sets it: the middle of the attenuation range
 constexpr double kWhiteAmplitude = 3.0;  // envelope shown as white

@@ -26,4 +26,13 @@ public:
     void sleepUntil(double deadlineS) override;
 };
 
+/// Time that moves only when its owner says: the headless runtime and the tests step it, so a run is as fast
+/// as the CPU allows and repeats exactly. Sleeping is jumping to the deadline. One thread only.
+class VirtualClock final : public Clock {
+public:
+    [[nodiscard]] double nowS() override { return t; }
+    void sleepUntil(double deadlineS) override { t = deadlineS > t ? deadlineS : t; }
+    double t = 0.0;
+};
+
 }  // namespace sonopilot

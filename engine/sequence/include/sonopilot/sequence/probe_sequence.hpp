@@ -140,6 +140,7 @@ private:
     Eigen::Isometry3d cmd_ = Eigen::Isometry3d::Identity();     ///< the commanded pose
     Eigen::Isometry3d anchor_ = Eigen::Isometry3d::Identity();  ///< start of the current move
     std::optional<motion::SkinContact> skin_;
+    std::optional<motion::SkinContact> skinOut_;  ///< a new contact plane for this cycle's output
     double travelMm_ = 0.0;
     double tiltRad_ = 0.0;  ///< partial-contact correction about probe y, on top of path poses
     bool stopRequested_ = false;
@@ -179,6 +180,12 @@ private:
     double sweepPos_ = 0.0;  ///< mm (Y) or rad (Z) from the centre
     int sweepMax_ = 0;
     int intimaAttempts_ = 0;
+    int intimaPass_ = 0;
+    double maxAt_ = 0.0;  ///< where in the sweep the best value was
+    int recentred_ = 0;
+    bool partialSeen_ = false;
+    std::array<int, 3> recent_{};  ///< the intima search's last metric values, for their median
+    std::size_t recentCount_ = 0;
     int bestScore_ = 0;
     int lowFrames_ = 0;
     int lostFrames_ = 0;

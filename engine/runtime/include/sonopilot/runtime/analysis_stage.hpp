@@ -1,0 +1,36 @@
+#pragma once
+// The detection stage of the pipeline: a B-mode frame in, the sequence's ImageFeedback out. It owns the
+// stream's analyzer (eq. 4 compares consecutive frames of one stream, so one stream has one analyzer) and the
+// partial-CCA locus tracker, which restarts whenever the sequence starts a new scan (its scan epoch).
+
+#include <cstdint>
+#include <optional>
+
+#include "sonopilot/devices/ultrasound_frame.hpp"
+#include "sonopilot/sequence/feedback.hpp"
+#include "sonopilot/ultrasound/analyzer.hpp"
+#include "sonopilot/ultrasound/partial_cca.hpp"
+
+namespace sonopilot::runtime {
+
+class AnalysisStage {
+public:
+    explicit AnalysisStage(ultrasound::AnalysisParams params = {});
+
+    /// A corrupt or unreadable frame gives a result with ok = false (it still counts as the stream alive for
+    /// nothing: the sequence's watchdog sees no usable frame).
+    [[nodiscard]] sequence::ImageFeedback process(const devices::ReadResult& frame,
+                                                  std::optional<double> spacingMm, double analysedS,
+                                                  std::uint32_t scanEpoch);
+    [[nodiscard]] const ultrasound::FrameAnalysis* lastAnalysis() const noexcept { return last_; }
+    [[nodiscard]] std::uint64_t corruptFrames() const noexcept { return corrupt_; }
+
+private:
+    ultrasound::BModeAnalyzer analyzer_;
+    ultrasound::PartialCcaTracker tracker_;
+    std::uint32_t epoch_ = 0;
+    const ultrasound::FrameAnalysis* last_ = nullptr;
+    std::uint64_t corrupt_ = 0;
+};
+
+}  // namespace sonopilot::runtime

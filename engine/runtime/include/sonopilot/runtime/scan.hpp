@@ -1,0 +1,129 @@
+#pragma once
+// One subject's whole closed loop on the virtual patient: B-mode source → analysis → latest result → the
+// probe sequence on the control thread → safety limiter → robot drives → plant → back into the image. The
+// same stages run two ways with identical logic:
+// - headless: on a virtual clock, as fast as the CPU allows, in one thread: each 5 ms cycle the runner takes
+// a
+//   frame when one is due (every 1/fps), analyses it, and makes its result visible to the control cycle
+//   `analysisLatencyS` after the frame's time stamp, as a pipeline would;
+// - real time: on the steady clock, the control loop on its own thread at 200 Hz, acquisition and analysis on
+//   theirs, joined by a bounded queue and the latest-value slots.
+// The runner ends a run once the sequence has held for `holdConfirmS` after the subject's last motion event,
+// or stopped, or faulted, or at the time limit.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sonopilot/core/clock.hpp"
+#include "sonopilot/devices/robot.hpp"
+#include "sonopilot/motion/safety_limiter.hpp"
+#include "sonopilot/runtime/analysis_stage.hpp"
+#include "sonopilot/runtime/control_loop.hpp"
+#include "sonopilot/runtime/sequence_pilot.hpp"
+#include "sonopilot/sim/ultrasound_source.hpp"
+#include "sonopilot/sim/virtual_patient.hpp"
+
+namespace sonopilot::config {
+class Config;
+}
+
+namespace sonopilot::runtime {
+
+class ScanRig;
+
+struct ScanOptions {
+    bool realtime = false;
+    double fps = 20.0;               ///< the B-mode frame rate (the seed paper's scanner: about 20)
+    double holdConfirmS = 3.0;       ///< held this long (after the last motion event) ends the run
+    double analysisLatencyS = 0.02;  ///< headless: acquisition and analysis time charged to each frame
+    double extraTimeS = 30.0;        ///< beyond the budget and the last event, before the run is cut
+    std::string recordDir;           ///< where to write <subject>.jsonl (transitions, frames); empty: none
+    /// Headless only: called after every control cycle, for fault injection and operator presses in tests.
+    std::function<void(ScanRig&, double tS)> onCycle;
+};
+
+struct ScanReport {
+    std::string subject;
+    bool success = false;
+    std::string outcome;                                 ///< the final state: holding, stopped, faulted, ...
+    std::string reason;                                  ///< the last transition's reason
+    std::vector<std::string> failures;                   ///< which success conditions failed
+    std::vector<std::pair<std::string, double>> states;  ///< state and seconds in it, in order
+    double simTimeS = 0.0;
+    double wallTimeS = 0.0;
+    std::optional<double> timeToHoldS;
+    double planeOffsetMm = 0.0;
+    bool heldCca = false;
+    int intimaScore = 0;     ///< median of the last frames held
+    int bestAchievable = 0;  ///< the best score on this subject (on axis, ideal presses)
+    int ijvRejections = 0;
+    double maxForceN = 0.0;
+    double maxIndentationMm = 0.0;
+    std::uint64_t limiterRejections = 0;
+    std::uint64_t corruptFrames = 0;
+    LatencyStats latency;  ///< frame to setpoint
+
+    [[nodiscard]] nlohmann::json toJson() const;
+};
+
+/// One subject's set-up: the plant, the drives the configuration names (`canopen-sim` or `sim`), the limiter,
+/// the control loop, the pilot and the analysis. Tests reach into it to inject faults.
+class ScanRig {
+public:
+    ScanRig(const sim::Subject& subject, const config::Config& config, const ScanOptions& options,
+            Clock& clock);
+    ~ScanRig();
+    ScanRig(const ScanRig&) = delete;
+    ScanRig& operator=(const ScanRig&) = delete;
+    ScanRig(ScanRig&&) = delete;
+    ScanRig& operator=(ScanRig&&) = delete;
+
+    [[nodiscard]] sim::VirtualPatient& patient() noexcept { return *patient_; }
+    [[nodiscard]] devices::RobotDrives& drives() noexcept { return robot_->drives(); }
+    [[nodiscard]] ControlLoop& loop() noexcept { return *loop_; }
+    [[nodiscard]] SequencePilot& pilot() noexcept { return *pilot_; }
+    [[nodiscard]] sim::SimUltrasoundSource& source() noexcept { return *source_; }
+    [[nodiscard]] AnalysisStage& analysis() noexcept { return *analysis_; }
+    [[nodiscard]] const motion::SafetyLimiter& limiter() const noexcept { return *limiter_; }
+    [[nodiscard]] const motion::SafetyLimits& limits() const noexcept { return limits_; }
+
+    // Fault injection: the frame stream stalls (no frames), or every frame arrives corrupt.
+    bool stallStream = false;
+    bool corruptFrames = false;
+
+    /// Takes one frame from the source (honouring the injected faults); nullopt while stalled.
+    [[nodiscard]] std::optional<devices::ReadResult> acquire();
+
+private:
+    std::shared_ptr<sim::VirtualPatient> patient_;
+    std::unique_ptr<sim::CoupledRobot> robot_;
+    std::unique_ptr<sim::SimUltrasoundSource> source_;
+    motion::SafetyLimits limits_;
+    std::unique_ptr<motion::SafetyLimiter> limiter_;
+    std::unique_ptr<SequencePilot> pilot_;
+    std::unique_ptr<ControlLoop> loop_;
+    std::unique_ptr<AnalysisStage> analysis_;
+};
+
+/// Runs the sequence on one subject. Throws ConfigError for a configuration the virtual patient cannot use
+/// (a robot backend that is not simulated).
+[[nodiscard]] ScanReport runScan(const sim::Subject& subject, const config::Config& config,
+                                 const ScanOptions& options = {});
+
+/// Runs many subjects on `jobs` threads (headless), in subject order in the result.
+[[nodiscard]] std::vector<ScanReport> runScans(const std::vector<sim::Subject>& subjects,
+                                               const config::Config& config, const ScanOptions& options,
+                                               int jobs);
+
+/// The summary line: subjects, successes, rate, median simulated time to hold, failure reasons.
+[[nodiscard]] nlohmann::json summarise(const std::vector<nlohmann::json>& reports);
+
+/// The best intima score the analysis gives on this subject: on the artery's axis, aligned with it, at a few
+/// presses. The reference for "at least half the best achievable".
+[[nodiscard]] int bestAchievableIntima(const sim::Subject& subject);
+
+}  // namespace sonopilot::runtime

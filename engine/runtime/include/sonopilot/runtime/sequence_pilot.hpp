@@ -1,0 +1,71 @@
+#pragma once
+// The probe sequence inside the control loop. The analysis stage publishes each frame's ImageFeedback into a
+// latest-value slot; the operator's Start, Stop, Pause and Resume arrive through another; once per control
+// cycle the pilot takes the newest of both, runs the sequence, and hands the target to the limiter. It
+// measures the frame-to-setpoint latency: from a frame's time stamp to the cycle whose setpoint it shaped.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+
+#include "sonopilot/core/latest.hpp"
+#include "sonopilot/runtime/control_loop.hpp"
+#include "sonopilot/sequence/probe_sequence.hpp"
+
+namespace sonopilot::runtime {
+
+enum class OperatorCommand : std::uint8_t { Start, Stop, Pause, Resume };
+
+/// Latencies in a fixed histogram (0.1 ms bins up to 2 s), so recording allocates nothing.
+class LatencyStats {
+public:
+    void add(double seconds) noexcept;
+    [[nodiscard]] double quantileMs(double q) const noexcept;
+    [[nodiscard]] std::uint64_t count() const noexcept { return count_; }
+    void merge(const LatencyStats& other) noexcept;
+
+private:
+    static constexpr int kBins = 20000;
+    static constexpr double kBinMs = 0.1;
+    std::array<std::uint32_t, kBins + 1> bins_{};
+    std::uint64_t count_ = 0;
+};
+
+class SequencePilot final : public Pilot {
+public:
+    explicit SequencePilot(sequence::SequenceParams params);
+
+    /// Any one thread (the GUI's, or the headless runner's).
+    void command(OperatorCommand c) { commands_.publish({c, ++commandSerial_}); }
+    /// The analysis thread publishes here.
+    [[nodiscard]] LatestValue<sequence::ImageFeedback>& results() noexcept { return results_; }
+    /// The scan epoch for the analysis stage (any thread).
+    [[nodiscard]] std::uint32_t scanEpoch() const noexcept { return epoch_.load(std::memory_order_relaxed); }
+    /// The sequence's state, for other threads; they may wait on it changing (std::atomic::wait).
+    [[nodiscard]] const std::atomic<int>& publishedState() const noexcept { return state_; }
+
+    [[nodiscard]] PilotCommand cycle(const CycleView& view) override;
+
+    // The control thread's own view: read on it, or after the loop stopped.
+    [[nodiscard]] const sequence::ProbeSequence& sequence() const noexcept { return sequence_; }
+    [[nodiscard]] const LatencyStats& latency() const noexcept { return latency_; }
+    [[nodiscard]] const std::optional<sequence::ImageFeedback>& newestImage() const noexcept {
+        return newest_;
+    }
+
+private:
+    struct Request {
+        OperatorCommand command = OperatorCommand::Stop;
+        std::uint64_t serial = 0;
+    };
+    sequence::ProbeSequence sequence_;
+    LatestValue<sequence::ImageFeedback> results_;
+    LatestValue<Request> commands_;
+    std::uint64_t commandSerial_ = 0;  // the commanding thread's
+    std::atomic<std::uint32_t> epoch_{0};
+    std::atomic<int> state_{0};
+    std::optional<sequence::ImageFeedback> newest_;
+    LatencyStats latency_;
+};
+
+}  // namespace sonopilot::runtime

@@ -1,0 +1,47 @@
+#include "sonopilot/runtime/analysis_stage.hpp"
+
+#include "sonopilot/core/log.hpp"
+
+namespace sonopilot::runtime {
+namespace {
+constexpr log::Category kLog{"runtime"};
+}
+
+AnalysisStage::AnalysisStage(ultrasound::AnalysisParams params) : analyzer_(params) {}
+
+sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
+                                               std::optional<double> spacingMm, double analysedS,
+                                               std::uint32_t scanEpoch) {
+    if (scanEpoch != epoch_) {
+        epoch_ = scanEpoch;
+        tracker_.reset();
+    }
+    const ultrasound::PartialCcaResult none;
+    if (frame.status != devices::ReadStatus::Ok) {
+        ++corrupt_;
+        // Log the first of a run, and then every hundredth, so a broken stream does not flood the log.
+        if (corrupt_ % 100 == 1) {
+            kLog.log(log::Level::Warn, "corrupt B-mode frame %llu: %s (%llu so far)",
+                     static_cast<unsigned long long>(frame.frame.index), frame.error.c_str(),
+                     static_cast<unsigned long long>(corrupt_));
+        }
+        analyzer_.resetStream();
+        last_ = nullptr;
+        return sequence::feedbackFrom(ultrasound::FrameAnalysis{}, none, frame.frame.index, frame.frame.tS,
+                                      analysedS, scanEpoch);
+    }
+    const ultrasound::FrameAnalysis& a = analyzer_.analyze(frame.frame.grey, spacingMm);
+    last_ = &a;
+    if (!a.ok) {
+        ++corrupt_;
+        if (corrupt_ % 100 == 1) {
+            kLog.log(log::Level::Warn, "B-mode frame %llu cannot be analysed: %s",
+                     static_cast<unsigned long long>(frame.frame.index), a.error != nullptr ? a.error : "?");
+        }
+        return sequence::feedbackFrom(a, none, frame.frame.index, frame.frame.tS, analysedS, scanEpoch);
+    }
+    return sequence::feedbackFrom(a, tracker_.update(a), frame.frame.index, frame.frame.tS, analysedS,
+                                  scanEpoch);
+}
+
+}  // namespace sonopilot::runtime

@@ -1,0 +1,411 @@
+#include "sonopilot/runtime/scan.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include "sonopilot/core/config.hpp"
+#include "sonopilot/core/errors.hpp"
+#include "sonopilot/devices/canopen_master.hpp"
+#include "sonopilot/devices/simulated_can_bus.hpp"
+#include "sonopilot/devices/simulated_drives.hpp"
+#include "sonopilot/motion/geometry.hpp"
+#include "sonopilot/motion/limits.hpp"
+#include "sonopilot/sim/anatomy.hpp"
+#include "sonopilot/sim/bmode.hpp"
+
+namespace sonopilot::runtime {
+namespace {
+
+constexpr double kEnableWithinS = 2.0;   // the drives must be following by then
+constexpr std::size_t kScoreFrames = 5;  // the held score is the median of the last frames
+
+std::unique_ptr<devices::RobotDrives> simulatedDrives(const config::Config& config,
+                                                      const devices::JointArray& at) {
+    const std::string backend = config.getString("devices.robot.backend");
+    const devices::CanOpenSettings settings = devices::canOpenSettingsFromConfig(config);
+    if (backend == "sim") {
+        auto drives = std::make_unique<devices::SimulatedDrives>(settings.countsPerUnit);
+        drives->placeAt(at);
+        return drives;
+    }
+    if (backend == "canopen-sim") {
+        auto drives = std::make_unique<devices::SimulatedCanRobot>(settings);
+        drives->placeAt(at);
+        return drives;
+    }
+    throw ConfigError("devices.robot.backend", backend,
+                      "canopen-sim or sim: the virtual patient needs simulated drives",
+                      "effective configuration");
+}
+
+// Everything a run measures while it goes.
+struct Tally {
+    double maxForceN = 0.0;
+    double maxIndentationMm = 0.0;
+    std::deque<int> scores;  // of the newest frames showing the vessel
+    void observe(const sim::ProbeContact& c) {
+        maxForceN = std::max(maxForceN, c.forceN);
+        maxIndentationMm = std::max(maxIndentationMm, c.indentationMm);
+    }
+    void score(const sequence::ImageFeedback& f) {
+        if (f.ok && f.vessel) {
+            scores.push_back(f.intimaScore);
+            if (scores.size() > kScoreFrames) {
+                scores.pop_front();
+            }
+        }
+    }
+    [[nodiscard]] int heldScore() const {
+        if (scores.empty()) {
+            return 0;
+        }
+        std::vector<int> v(scores.begin(), scores.end());
+        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+        return v[v.size() / 2];
+    }
+};
+
+class Recorder {
+public:
+    Recorder(const std::string& dir, const std::string& subject) {
+        if (dir.empty()) {
+            return;
+        }
+        std::error_code ec;
+        std::filesystem::create_directories(dir, ec);
+        out_.open(std::filesystem::path(dir) / (subject + ".jsonl"));
+        if (!out_) {
+            throw DeviceError("cannot write the scan record into " + dir);
+        }
+    }
+    // A frame's analysis, with the virtual patient's ground truth when the frame was taken.
+    void frame(const sequence::ImageFeedback& f, double planeOffsetMm, double indentationMm) {
+        if (out_.is_open()) {
+            out_ << nlohmann::json{{"frame", f.frameIndex},
+                                   {"t", f.frameS},
+                                   {"ok", f.ok},
+                                   {"vessel", f.vessel},
+                                   {"clear", f.clear},
+                                   {"diameter_mm", f.diameterMm},
+                                   {"intima", f.intimaScore},
+                                   {"contact", f.tissueVisible},
+                                   {"true_plane_offset_mm", planeOffsetMm},
+                                   {"true_indentation_mm", indentationMm}}
+                        .dump()
+                 << "\n";
+        }
+    }
+    void transitions(const std::vector<sequence::Transition>& all) {
+        for (; out_.is_open() && written_ < all.size(); ++written_) {
+            const auto& t = all[written_];
+            out_ << nlohmann::json{{"transition", sequence::stateName(t.to)},
+                                   {"from", sequence::stateName(t.from)},
+                                   {"t", t.tS},
+                                   {"reason", t.reason.data()}}
+                        .dump()
+                 << "\n";
+        }
+    }
+
+private:
+    std::ofstream out_;
+    std::size_t written_ = 0;
+};
+
+double lastEventS(const sim::Subject& s) {
+    double last = 0.0;
+    for (const auto& e : s.motion.events) {
+        last = std::max(last, e.tS);
+    }
+    return last;
+}
+
+bool finished(sequence::State state) {
+    return state == sequence::State::Stopped || state == sequence::State::Faulted;
+}
+
+void judge(ScanReport& r, ScanRig& rig, const sim::Subject& subject, const Tally& tally, double startS,
+           double endS, double budgetS) {
+    const auto& seq = rig.pilot().sequence();
+    r.outcome = sequence::stateName(seq.state());
+    r.reason = seq.lastReason();
+    const auto& all = seq.transitions();
+    for (std::size_t i = 0; i < all.size(); ++i) {
+        const double until = i + 1 < all.size() ? all[i + 1].tS : endS;
+        r.states.emplace_back(sequence::stateName(all[i].to), until - all[i].tS);
+    }
+    r.simTimeS = endS - startS;
+    if (seq.firstHoldS()) {
+        r.timeToHoldS = *seq.firstHoldS() - startS;
+    }
+    r.ijvRejections = seq.ijvRejections();
+    r.maxForceN = tally.maxForceN;
+    r.maxIndentationMm = tally.maxIndentationMm;
+    r.limiterRejections = rig.loop().stats().limiterRejections;
+    r.corruptFrames = rig.analysis().corruptFrames();
+    r.latency = rig.pilot().latency();
+    r.planeOffsetMm = rig.source().lastFrame().planeOffsetMm;
+    r.intimaScore = tally.heldScore();
+    r.bestAchievable = bestAchievableIntima(subject);
+    // The held vessel is the CCA when the image plane passes through the artery's axis and the vessel the
+    // analysis holds lies at the artery's depth under the probe.
+    const auto& newest = rig.pilot().newestImage();
+    const sim::ProbeContact& c = rig.patient().contact();
+    const sim::Anatomy a = sim::anatomyAt(subject, endS, std::max(0.0, c.indentationMm));
+    const Eigen::Isometry3d& probe = c.imaging.patientFromProbe;
+    const double trueDepthMm = (a.ccaCentre - probe.translation()).dot(probe.linear().col(2));
+    r.heldCca = newest && newest->vessel && r.planeOffsetMm < 2.0 &&
+                std::abs(newest->depthMm - trueDepthMm) < std::max(2.0, a.ccaLumenRadiusMm);
+
+    if (seq.state() != sequence::State::Holding) {
+        r.failures.push_back("not holding: " + r.outcome + " (" + r.reason + ")");
+    }
+    if (r.planeOffsetMm > 0.5) {
+        r.failures.push_back("plane " + std::to_string(r.planeOffsetMm).substr(0, 4) +
+                             " mm off the CCA axis");
+    }
+    if (!r.heldCca) {
+        r.failures.push_back("the held vessel is not the CCA");
+    }
+    if (r.intimaScore * 2 < r.bestAchievable) {
+        r.failures.push_back("intima score " + std::to_string(r.intimaScore) + " below half the best " +
+                             std::to_string(r.bestAchievable));
+    }
+    if (r.limiterRejections > 0 || r.maxForceN > rig.limits().maxForceN ||
+        r.maxIndentationMm > rig.limits().maxIndentationMm) {
+        r.failures.push_back("a limit was reached");
+    }
+    if (!r.timeToHoldS || *r.timeToHoldS > budgetS) {
+        r.failures.push_back("no hold within the time budget");
+    }
+    r.success = r.failures.empty();
+}
+
+ScanReport runHeadless(const sim::Subject& subject, const config::Config& config,
+                       const ScanOptions& options) {
+    const auto wallStart = std::chrono::steady_clock::now();
+    VirtualClock clock;
+    ScanRig rig(subject, config, options, clock);
+    Recorder record(options.recordDir, subject.id);
+    const double periodS = controlSettingsFromConfig(config).periodS;
+    const double budgetS = rig.pilot().sequence().params().timeBudgetS;
+    ScanReport report;
+    report.subject = subject.id;
+    Tally tally;
+
+    double deadline = periodS;
+    const auto step = [&] {
+        clock.t = deadline;
+        deadline = rig.loop().runCycle(deadline, clock.t);
+        tally.observe(rig.patient().contact());
+    };
+    rig.drives().enable(clock.t);
+    while (clock.t < kEnableWithinS &&
+           !(rig.loop().stats().robot == devices::RobotState::Enabled && rig.limiter().initialised())) {
+        step();
+    }
+    const double startS = clock.t;
+    rig.pilot().command(OperatorCommand::Start);
+
+    struct Pending {
+        double atS;
+        sequence::ImageFeedback feedback;
+        double planeOffsetMm;
+        double indentationMm;
+    };
+    std::deque<Pending> pending;
+    const double frameS = 1.0 / options.fps;
+    double nextFrameS = startS;
+    const double limitS = startS + std::max(budgetS, lastEventS(subject) + 30.0) + options.extraTimeS;
+    const double settledAfterS = startS + lastEventS(subject);
+    double holdingSinceS = -1.0;
+    while (clock.t < limitS) {
+        const double t = deadline;
+        if (t + 1e-9 >= nextFrameS) {
+            nextFrameS += frameS;
+            clock.t = t;
+            if (auto frame = rig.acquire()) {
+                const auto feedback = rig.analysis().process(
+                    *frame, rig.source().spacingMm(), t + options.analysisLatencyS, rig.pilot().scanEpoch());
+                const sim::RenderedFrame& truth = rig.source().lastFrame();
+                pending.push_back(
+                    {t + options.analysisLatencyS, feedback, truth.planeOffsetMm, truth.indentationMm});
+            }
+        }
+        while (!pending.empty() && pending.front().atS <= t + 1e-9) {
+            rig.pilot().results().publish(pending.front().feedback);
+            tally.score(pending.front().feedback);
+            record.frame(pending.front().feedback, pending.front().planeOffsetMm,
+                         pending.front().indentationMm);
+            pending.pop_front();
+        }
+        step();
+        if (options.onCycle) {
+            options.onCycle(rig, clock.t);
+        }
+        record.transitions(rig.pilot().sequence().transitions());
+        const sequence::State state = rig.pilot().sequence().state();
+        if (finished(state)) {
+            break;
+        }
+        if (state == sequence::State::Holding) {
+            holdingSinceS = holdingSinceS < 0.0 ? clock.t : holdingSinceS;
+            if (clock.t - holdingSinceS >= options.holdConfirmS &&
+                clock.t >= settledAfterS + options.holdConfirmS) {
+                break;
+            }
+        } else {
+            holdingSinceS = -1.0;
+        }
+    }
+    judge(report, rig, subject, tally, startS, clock.t, budgetS);
+    report.wallTimeS = std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
+    return report;
+}
+
+}  // namespace
+
+ScanRig::ScanRig(const sim::Subject& subject, const config::Config& config, const ScanOptions& options,
+                 Clock& clock) {
+    const motion::Geometry geometry = motion::geometryFromConfig(config);
+    patient_ = std::make_shared<sim::VirtualPatient>(subject, geometry);
+    robot_ = std::make_unique<sim::CoupledRobot>(simulatedDrives(config, patient_->startJoints()), patient_);
+    source_ = std::make_unique<sim::SimUltrasoundSource>(subject, options.fps, sim::ProbeSpec{}, &clock);
+    source_->followRobot(patient_);
+    limits_ = motion::limitsFromConfig(config, geometry.mechanism);
+    limiter_ = std::make_unique<motion::SafetyLimiter>(motion::Kinematics(geometry), limits_);
+    pilot_ = std::make_unique<SequencePilot>(sequence::sequenceParamsFromConfig(config));
+    ControlSettings control = controlSettingsFromConfig(config);
+    control.realtimePriority = control.realtimePriority && options.realtime;
+    loop_ = std::make_unique<ControlLoop>(*robot_, *limiter_, clock, control);
+    loop_->setPilot(pilot_.get());
+    analysis_ = std::make_unique<AnalysisStage>();
+}
+
+ScanRig::~ScanRig() = default;
+
+std::optional<devices::ReadResult> ScanRig::acquire() {
+    if (stallStream) {
+        return std::nullopt;
+    }
+    devices::ReadResult r = source_->next();
+    if (corruptFrames) {
+        r.status = devices::ReadStatus::Corrupt;
+        r.error = "frame " + std::to_string(r.frame.index) + " arrived truncated (injected)";
+        r.frame.grey = r.frame.grey.rowRange(0, r.frame.grey.rows / 3).clone();
+    }
+    return r;
+}
+
+ScanReport runScan(const sim::Subject& subject, const config::Config& config, const ScanOptions& options) {
+    return runHeadless(subject, config, options);
+}
+
+std::vector<ScanReport> runScans(const std::vector<sim::Subject>& subjects, const config::Config& config,
+                                 const ScanOptions& options, int jobs) {
+    std::vector<ScanReport> reports(subjects.size());
+    std::atomic<std::size_t> next{0};
+    const auto work = [&] {
+        for (std::size_t i = next++; i < subjects.size(); i = next++) {
+            reports[i] = runScan(subjects[i], config, options);
+        }
+    };
+    {
+        std::vector<std::jthread> workers;
+        for (int k = 1; k < std::max(1, jobs); ++k) {
+            workers.emplace_back(work);
+        }
+        work();
+    }
+    return reports;
+}
+
+nlohmann::json ScanReport::toJson() const {
+    nlohmann::json visited = nlohmann::json::array();
+    for (const auto& [name, s] : states) {
+        visited.push_back({name, std::round(s * 100.0) / 100.0});
+    }
+    const auto r2 = [](double v) { return std::round(v * 100.0) / 100.0; };
+    return {{"subject", subject},
+            {"success", success},
+            {"outcome", outcome},
+            {"reason", reason},
+            {"failures", failures},
+            {"states", visited},
+            {"sim_time_s", r2(simTimeS)},
+            {"wall_time_s", r2(wallTimeS)},
+            {"time_to_hold_s", timeToHoldS ? nlohmann::json(r2(*timeToHoldS)) : nlohmann::json(nullptr)},
+            {"plane_offset_mm", r2(planeOffsetMm)},
+            {"held_cca", heldCca},
+            {"intima_score", intimaScore},
+            {"best_intima_score", bestAchievable},
+            {"ijv_rejections", ijvRejections},
+            {"max_force_n", r2(maxForceN)},
+            {"max_indentation_mm", r2(maxIndentationMm)},
+            {"limiter_rejections", limiterRejections},
+            {"corrupt_frames", corruptFrames},
+            {"latency_p50_ms", r2(latency.quantileMs(0.5))},
+            {"latency_p99_ms", r2(latency.quantileMs(0.99))}};
+}
+
+nlohmann::json summarise(const std::vector<nlohmann::json>& reports) {
+    int success = 0;
+    std::vector<double> holds;
+    std::map<std::string, int> failures;
+    for (const auto& r : reports) {
+        success += r.value("success", false) ? 1 : 0;
+        if (r.contains("time_to_hold_s") && r["time_to_hold_s"].is_number() && r.value("success", false)) {
+            holds.push_back(r["time_to_hold_s"].get<double>());
+        }
+        for (const auto& f : r.value("failures", nlohmann::json::array())) {
+            const std::string text = f.get<std::string>();
+            failures[text.substr(0, text.find(" ("))] += 1;
+        }
+    }
+    std::sort(holds.begin(), holds.end());
+    const double median =
+        holds.empty()
+            ? 0.0
+            : (holds.size() % 2 == 1 ? holds[holds.size() / 2]
+                                     : 0.5 * (holds[holds.size() / 2 - 1] + holds[holds.size() / 2]));
+    const auto n = static_cast<int>(reports.size());
+    return {{"summary",
+             {{"subjects", n},
+              {"success", success},
+              {"rate", n > 0 ? std::round(1000.0 * success / n) / 1000.0 : 0.0},
+              {"median_sim_time_s", std::round(median * 100.0) / 100.0},
+              {"failures", failures}}}};
+}
+
+int bestAchievableIntima(const sim::Subject& subject) {
+    sim::BModeRenderer renderer;
+    ultrasound::BModeAnalyzer analyzer;
+    int best = 0;
+    for (const double press : {1.0, 2.0, 3.0, 5.0}) {
+        for (const double yawSign : {1.0, -1.0}) {
+            sim::ProbePose pose = sim::probeOverCca(subject, 0.0, -press);
+            pose.patientFromProbe.linear() =
+                pose.patientFromProbe.linear() *
+                Eigen::AngleAxisd(yawSign * subject.ccaYawDeg * 3.14159265358979323846 / 180.0,
+                                  Eigen::Vector3d::UnitZ())
+                    .toRotationMatrix();
+            const auto& frame = renderer.render(subject, pose, 0.0);
+            const auto& a = analyzer.analyze(frame.grey, renderer.spec().pixelMm());
+            if (a.ok && a.cca.cca) {
+                best = std::max(best, a.farWall.intimaScore);
+            }
+            if (subject.ccaYawDeg == 0.0) {
+                break;
+            }
+        }
+    }
+    return best;
+}
+
+}  // namespace sonopilot::runtime
