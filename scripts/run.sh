@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds the release preset and runs the main job on the default set-up: the version,
-# then the self-check in which every device backend reports its status.
+# the self-check in which every device backend reports its status, then the autonomous probe sequence,
+# headless, on a small default cohort of virtual patients.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -9,3 +10,4 @@ cmake --preset release
 cmake --build --preset release
 build/release/app/sonopilot --version
 build/release/app/sonopilot selfcheck
+build/release/app/sonopilot scan --headless --count 5

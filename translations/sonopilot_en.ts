@@ -148,88 +148,181 @@
 <context>
     <name>Dispatcher</name>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="31"/>
+        <location filename="../app/cli/dispatcher.cpp" line="32"/>
         <source>unknown command &apos;%1&apos;</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="42"/>
+        <location filename="../app/cli/dispatcher.cpp" line="43"/>
         <source>command</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="42"/>
+        <location filename="../app/cli/dispatcher.cpp" line="43"/>
         <source>one of: %1</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
         <source>Show help for sonopilot or for a command.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>Print the version and exit.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="92"/>
+        <location filename="../app/cli/dispatcher.cpp" line="93"/>
         <source>Read configuration from &lt;file&gt;, over the user file.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="92"/>
+        <location filename="../app/cli/dispatcher.cpp" line="93"/>
         <source>file</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="93"/>
+        <location filename="../app/cli/dispatcher.cpp" line="94"/>
         <source>Override one configuration key (repeatable).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="93"/>
+        <location filename="../app/cli/dispatcher.cpp" line="94"/>
         <source>key=value</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="98"/>
+        <location filename="../app/cli/dispatcher.cpp" line="99"/>
         <source>Usage: sonopilot %1 [options]</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="101"/>
+        <location filename="../app/cli/dispatcher.cpp" line="102"/>
         <source>Sonopilot: robot-assisted carotid ultrasound console.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="102"/>
+        <location filename="../app/cli/dispatcher.cpp" line="103"/>
         <source>Usage: sonopilot [options] &lt;command&gt; [command options]</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="103"/>
+        <location filename="../app/cli/dispatcher.cpp" line="104"/>
         <source>Commands:</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="107"/>
+        <location filename="../app/cli/dispatcher.cpp" line="108"/>
         <source>Run &apos;sonopilot &lt;command&gt; --help&apos; for a command&apos;s options.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="116"/>
+        <location filename="../app/cli/dispatcher.cpp" line="117"/>
         <source>Try &apos;sonopilot --help&apos;.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="151"/>
+        <location filename="../app/cli/dispatcher.cpp" line="152"/>
         <source>Try &apos;sonopilot %1 --help&apos;.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="154"/>
+        <location filename="../app/cli/dispatcher.cpp" line="155"/>
         <source>error: %1</source>
+        <translation type="unfinished"></translation>
+    </message>
+</context>
+<context>
+    <name>ScanCommand</name>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="54"/>
+        <source>Run the autonomous probe sequence on virtual patients (headless), or merge shard outputs.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="59"/>
+        <source>merge</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="59"/>
+        <source>merge FILE...: join the JSON lines of shards.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="60"/>
+        <source>[merge FILE...]</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="61"/>
+        <source>Run without the console (the only mode of this command so far).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="63"/>
+        <source>Subject or cohort file (default: a drawn cohort, see --count).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="63"/>
+        <source>file</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="64"/>
+        <source>Without --subjects: subjects of the default cohort (1-10000).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="65"/>
+        <source>N</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="66"/>
+        <source>Without --subjects: draw a hard cohort.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="68"/>
+        <source>Seed of the drawn cohort, or a new speckle seed for every subject.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="68"/>
+        <source>S</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="70"/>
+        <source>Write each subject&apos;s transitions and frame results to DIR.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="70"/>
+        <source>dir</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="71"/>
+        <source>Run every N-th subject starting at K (0-based).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="71"/>
+        <source>K/N</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="74"/>
+        <source>Subjects run at once (headless; default: the CPU&apos;s threads).</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="74"/>
+        <source>n</source>
         <translation type="unfinished"></translation>
     </message>
 </context>
@@ -351,7 +444,7 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="56"/>
+        <location filename="../app/cli/simulate_command.cpp" line="57"/>
         <source>rgbd: other people crossing the scene (0-4).</source>
         <translation type="unfinished"></translation>
     </message>
@@ -408,7 +501,7 @@
     <message>
         <location filename="../app/cli/simulate_command.cpp" line="51"/>
         <location filename="../app/cli/simulate_command.cpp" line="53"/>
-        <location filename="../app/cli/simulate_command.cpp" line="56"/>
+        <location filename="../app/cli/simulate_command.cpp" line="57"/>
         <source>n</source>
         <translation type="unfinished"></translation>
     </message>

@@ -148,89 +148,182 @@
 <context>
     <name>Dispatcher</name>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="31"/>
+        <location filename="../app/cli/dispatcher.cpp" line="32"/>
         <source>unknown command &apos;%1&apos;</source>
         <translation>不明なコマンド &apos;%1&apos;</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="42"/>
+        <location filename="../app/cli/dispatcher.cpp" line="43"/>
         <source>command</source>
         <translation>コマンド</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="42"/>
+        <location filename="../app/cli/dispatcher.cpp" line="43"/>
         <source>one of: %1</source>
         <translation>次のいずれか: %1</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="90"/>
+        <location filename="../app/cli/dispatcher.cpp" line="91"/>
         <source>Show help for sonopilot or for a command.</source>
         <translation>sonopilot またはコマンドのヘルプを表示します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="91"/>
+        <location filename="../app/cli/dispatcher.cpp" line="92"/>
         <source>Print the version and exit.</source>
         <translation>バージョンを表示して終了します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="92"/>
+        <location filename="../app/cli/dispatcher.cpp" line="93"/>
         <source>Read configuration from &lt;file&gt;, over the user file.</source>
         <translation>&lt;file&gt; から設定を読み込みます（ユーザーファイルより優先）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="92"/>
+        <location filename="../app/cli/dispatcher.cpp" line="93"/>
         <source>file</source>
         <translation>ファイル</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="93"/>
+        <location filename="../app/cli/dispatcher.cpp" line="94"/>
         <source>Override one configuration key (repeatable).</source>
         <translation>設定キーを 1 つ上書きします（複数指定可）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="93"/>
+        <location filename="../app/cli/dispatcher.cpp" line="94"/>
         <source>key=value</source>
         <translation>キー=値</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="98"/>
+        <location filename="../app/cli/dispatcher.cpp" line="99"/>
         <source>Usage: sonopilot %1 [options]</source>
         <translation>使い方: sonopilot %1 [オプション]</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="101"/>
+        <location filename="../app/cli/dispatcher.cpp" line="102"/>
         <source>Sonopilot: robot-assisted carotid ultrasound console.</source>
         <translation>Sonopilot: ロボット支援頸動脈超音波コンソール。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="102"/>
+        <location filename="../app/cli/dispatcher.cpp" line="103"/>
         <source>Usage: sonopilot [options] &lt;command&gt; [command options]</source>
         <translation>使い方: sonopilot [オプション] &lt;コマンド&gt; [コマンドのオプション]</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="103"/>
+        <location filename="../app/cli/dispatcher.cpp" line="104"/>
         <source>Commands:</source>
         <translation>コマンド:</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="107"/>
+        <location filename="../app/cli/dispatcher.cpp" line="108"/>
         <source>Run &apos;sonopilot &lt;command&gt; --help&apos; for a command&apos;s options.</source>
         <translation>コマンドのオプションは &apos;sonopilot &lt;コマンド&gt; --help&apos; で確認できます。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="116"/>
+        <location filename="../app/cli/dispatcher.cpp" line="117"/>
         <source>Try &apos;sonopilot --help&apos;.</source>
         <translation>&apos;sonopilot --help&apos; を参照してください。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="151"/>
+        <location filename="../app/cli/dispatcher.cpp" line="152"/>
         <source>Try &apos;sonopilot %1 --help&apos;.</source>
         <translation>&apos;sonopilot %1 --help&apos; を参照してください。</translation>
     </message>
     <message>
-        <location filename="../app/cli/dispatcher.cpp" line="154"/>
+        <location filename="../app/cli/dispatcher.cpp" line="155"/>
         <source>error: %1</source>
         <translation>エラー: %1</translation>
+    </message>
+</context>
+<context>
+    <name>ScanCommand</name>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="54"/>
+        <source>Run the autonomous probe sequence on virtual patients (headless), or merge shard outputs.</source>
+        <translation>仮想患者で自律プローブシーケンスを実行します（ヘッドレス）。またはシャードの出力を統合します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="59"/>
+        <source>merge</source>
+        <translation>merge</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="59"/>
+        <source>merge FILE...: join the JSON lines of shards.</source>
+        <translation>merge FILE...: シャードの JSON 行を統合します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="60"/>
+        <source>[merge FILE...]</source>
+        <translation>[merge FILE...]</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="61"/>
+        <source>Run without the console (the only mode of this command so far).</source>
+        <translation>コンソールなしで実行します（現在このコマンドの唯一のモード）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="63"/>
+        <source>Subject or cohort file (default: a drawn cohort, see --count).</source>
+        <translation>被験者またはコホートのファイル（既定: 生成したコホート、--count を参照）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="63"/>
+        <source>file</source>
+        <translation>ファイル</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="64"/>
+        <source>Without --subjects: subjects of the default cohort (1-10000).</source>
+        <translation>--subjects なしの場合: 既定コホートの被験者数（1〜10000）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="65"/>
+        <source>N</source>
+        <translation>N</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="66"/>
+        <source>Without --subjects: draw a hard cohort.</source>
+        <translation>--subjects なしの場合: 難しいコホートを生成します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="68"/>
+        <source>Seed of the drawn cohort, or a new speckle seed for every subject.</source>
+        <translation>生成するコホートのシード、または各被験者の新しいスペックルのシード。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="68"/>
+        <source>S</source>
+        <translation>S</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="70"/>
+        <source>Write each subject&apos;s transitions and frame results to DIR.</source>
+        <translation>各被験者の状態遷移とフレーム結果を DIR に書き出します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="70"/>
+        <source>dir</source>
+        <translation>ディレクトリ</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="71"/>
+        <source>Run every N-th subject starting at K (0-based).</source>
+        <translation>K 番目（0 始まり）から N 人おきに被験者を実行します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="71"/>
+        <source>K/N</source>
+        <translation>K/N</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="74"/>
+        <source>Subjects run at once (headless; default: the CPU&apos;s threads).</source>
+        <translation>同時に実行する被験者数（ヘッドレス; 既定: CPU のスレッド数）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="74"/>
+        <source>n</source>
+        <translation>n</translation>
     </message>
 </context>
 <context>
@@ -351,7 +444,7 @@
         <translation>姿勢</translation>
     </message>
     <message>
-        <location filename="../app/cli/simulate_command.cpp" line="56"/>
+        <location filename="../app/cli/simulate_command.cpp" line="57"/>
         <source>rgbd: other people crossing the scene (0-4).</source>
         <translation>rgbd: シーンを横切る他の人の数（0〜4）。</translation>
     </message>
@@ -408,7 +501,7 @@
     <message>
         <location filename="../app/cli/simulate_command.cpp" line="51"/>
         <location filename="../app/cli/simulate_command.cpp" line="53"/>
-        <location filename="../app/cli/simulate_command.cpp" line="56"/>
+        <location filename="../app/cli/simulate_command.cpp" line="57"/>
         <source>n</source>
         <translation>n</translation>
     </message>

@@ -65,9 +65,6 @@ public:
                           tr("N"), QStringLiteral("10")});
         parser.addOption({"hard", tr("Without --subjects: draw a hard cohort.")});
         parser.addOption(
-            {"realtime", tr("Run on the steady clock with the pipeline's threads, not as fast as "
-                            "the CPU allows.")});
-        parser.addOption(
             {"seed", tr("Seed of the drawn cohort, or a new speckle seed for every subject."), tr("S")});
         parser.addOption(
             {"record", tr("Write each subject's transitions and frame results to DIR."), tr("dir")});
@@ -114,10 +111,8 @@ public:
             mine.push_back(subjects[i]);
         }
         runtime::ScanOptions options;
-        options.realtime = parser.isSet("realtime");
         options.recordDir = parser.value("record").toStdString();
-        const int jobs = options.realtime ? 1
-                         : parser.isSet("jobs")
+        const int jobs = parser.isSet("jobs")
                              ? parseBounded(parser, "jobs", 1, 64)
                              : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
         const auto reports = runtime::runScans(mine, context.config, options, jobs);

@@ -9,10 +9,11 @@ Benchmark logBenchmark();
 Benchmark ultrasoundBenchmark();
 Benchmark simBenchmark();
 Benchmark controlBenchmark();
+Benchmark scanBenchmark();
 
 const std::vector<Benchmark>& all() {
     static const std::vector<Benchmark> benchmarks{logBenchmark(), ultrasoundBenchmark(), simBenchmark(),
-                                                   controlBenchmark()};
+                                                   controlBenchmark(), scanBenchmark()};
     return benchmarks;
 }
 

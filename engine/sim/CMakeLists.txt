@@ -3,3 +3,6 @@ sonopilot_engine_library(sim Sim
   PUBLIC_DEPS Sonopilot::Core Sonopilot::Devices Sonopilot::Motion nlohmann_json::nlohmann_json Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
 target_include_directories(sonopilot_sim PUBLIC ${OpenCV_INCLUDE_DIRS})
+# Image formation and analysis unoptimised are some ten times slower, which the closed-loop scan tests cannot
+# afford; like motion, this library is optimised in every build type (it keeps its debug information).
+target_compile_options(sonopilot_sim PRIVATE $<$<CONFIG:Debug>:-O2>)

@@ -47,8 +47,8 @@ KeySpec integer(std::string key, long long value, long long lo, long long hi, st
 
 // The probe sequence (docs/sequence.md). "Paper" marks the seed paper's values.
 void addSequenceKeys(Schema& s) {
-    s.add(number("sequence.approach_speed_mm_s", 4.0, 0.5, 20.0, "Speed moving down towards the skin."));
-    s.add(number("sequence.move_speed_mm_s", 8.0, 0.5, 30.0,
+    s.add(number("sequence.approach_speed_mm_s", 6.0, 0.5, 20.0, "Speed moving down towards the skin."));
+    s.add(number("sequence.move_speed_mm_s", 15.0, 0.5, 30.0,
                  "Speed of the up and forward moves off the skin."));
     s.add(number("sequence.max_contact_travel_mm", 30.0, 5.0, 50.0,
                  "Travel down without skin contact before the sequence gives up."));
@@ -83,10 +83,10 @@ void addSequenceKeys(Schema& s) {
     s.add(number("sequence.ijv_exclusion_mm", 4.0, 0.0, 15.0,
                  "IJV test: path length either side of a rejected IJV that is not searched again."));
     s.add(number("sequence.intima_range_mm", 2.5, 0.5, 8.0, "Intima search: y scan range either side."));
-    s.add(number("sequence.intima_speed_mm_s", 1.5, 0.2, 5.0, "Intima search: y scan speed."));
+    s.add(number("sequence.intima_speed_mm_s", 2.0, 0.2, 5.0, "Intima search: y scan speed."));
     s.add(
         number("sequence.intima_range_deg", 6.0, 1.0, 15.0, "Intima search: z rotation range either side."));
-    s.add(number("sequence.intima_speed_deg_s", 3.0, 0.5, 10.0, "Intima search: z rotation speed."));
+    s.add(number("sequence.intima_speed_deg_s", 4.0, 0.5, 10.0, "Intima search: z rotation speed."));
     s.add(number("sequence.intima_stop_fraction", 0.8, 0.3, 1.0,
                  "Intima search: stop on the way back at this fraction of the best score (paper: 80%)."));
     s.add(number("sequence.hold_fraction", 0.5, 0.1, 0.95,

@@ -282,7 +282,7 @@ ScanRig::ScanRig(const sim::Subject& subject, const config::Config& config, cons
     limiter_ = std::make_unique<motion::SafetyLimiter>(motion::Kinematics(geometry), limits_);
     pilot_ = std::make_unique<SequencePilot>(sequence::sequenceParamsFromConfig(config));
     ControlSettings control = controlSettingsFromConfig(config);
-    control.realtimePriority = control.realtimePriority && options.realtime;
+    control.realtimePriority = false;  // the headless runner steps the loop itself
     loop_ = std::make_unique<ControlLoop>(*robot_, *limiter_, clock, control);
     loop_->setPilot(pilot_.get());
     analysis_ = std::make_unique<AnalysisStage>();

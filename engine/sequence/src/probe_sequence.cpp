@@ -1,4 +1,5 @@
 #include "sonopilot/sequence/probe_sequence.hpp"
+#include "pose_steps.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,16 +12,13 @@
 namespace sonopilot::sequence {
 namespace {
 
+using detail::rotated;
+using detail::translated;
+
 constexpr log::Category kLog{"sequence"};
 constexpr std::size_t kMaxTransitions = 1024;
 constexpr double kArrivedMm = 0.02;  // a move has arrived
 constexpr double kArrivedRad = 0.0005;
-
-Eigen::Isometry3d translated(const Eigen::Isometry3d& pose, const Eigen::Vector3d& probeFrameMm) {
-    Eigen::Isometry3d p = pose;
-    p.translation() += pose.linear() * probeFrameMm;
-    return p;
-}
 
 }  // namespace
 

@@ -4,32 +4,26 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pose_steps.hpp"
 #include "sonopilot/sequence/probe_sequence.hpp"
 
 namespace sonopilot::sequence {
 namespace {
 
+using detail::rotated;
+using detail::translated;
+
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-constexpr int kDiameterFrames = 3;         // frames whose median diameter the IJV test compares
-constexpr int kPressedFrames = 5;          // frames looked at under the press
-constexpr double kSettleS = 0.3;           // after the press, before measuring
-constexpr double kTurnRadS = 10.0 * kDeg;  // rotation speed of moves that are not scans
-constexpr int kIntimaPasses = 2;           // z (alignment), then y (the intima)
-constexpr double kAlignFraction = 0.97;
+constexpr int kDiameterFrames = 5;          // frames whose median diameter the IJV test compares
+constexpr int kPressedFrames = 7;           // frames looked at under the press
+constexpr double kSettleS = 0.3;            // after the press, before measuring
+constexpr double kTurnRadS = 10.0 * kDeg;   // rotation speed of moves that are not scans
+constexpr int kIntimaPasses = 2;            // z (alignment), then y (the intima)
+constexpr double kOnAxisMm = 0.4;           // y: the window about the lumen's widest where the score decides
+constexpr double kAlignedRad = 0.5 * kDeg;  // z: likewise
+constexpr double kScoreNearMm = 0.75;       // y: the best score is taken this close to the peak
 constexpr int kMaxRecentres = 2;  // y: scans moved on towards a score still rising at the range's end    //
                                   // z: stop on the way back at this fraction of the widest lumen
-
-Eigen::Isometry3d translated(const Eigen::Isometry3d& pose, const Eigen::Vector3d& probeFrameMm) {
-    Eigen::Isometry3d p = pose;
-    p.translation() += pose.linear() * probeFrameMm;
-    return p;
-}
-
-Eigen::Isometry3d rotated(const Eigen::Isometry3d& pose, const Eigen::Vector3d& probeAxis, double rad) {
-    Eigen::Isometry3d p = pose;
-    p.linear() = pose.linear() * Eigen::AngleAxisd(rad, probeAxis).toRotationMatrix();
-    return p;
-}
 
 double median(std::array<double, 8> v, int n) {
     std::sort(v.begin(), v.begin() + n);
@@ -318,72 +312,91 @@ void ProbeSequence::beginIntimaSearch(double tS) {
 void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     const double turned = applyPartialContact();
     centre_ = rotated(centre_, Eigen::Vector3d::UnitY(), turned);
-    // Two passes: z aligns the array with the artery, then a y scan and return finds the intima (the paper
-    // has y, then z; z first is our choice, see below).
+    // Two scans and returns: about z, which aligns the array with the artery, then in y, which puts the plane
+    // on its axis. The paper has y then z, both judged by the intima score alone. On images where the double
+    // line is faint, the score hardly changes across the artery, so each scan here also fits the lumen's
+    // diameter profile (LumenProfile) and stops on the way back only at its peak: z at the peak alone, y
+    // where the peak and the paper's rule (80% of the best score) agree. Order and profile are our choices.
     const bool y = axis_ == Axis::Y;
     const double range = y ? params_.intimaRangeMm : params_.intimaRangeDeg * kDeg;
     const double speed = y ? params_.intimaSpeedMmS : params_.intimaSpeedDegS * kDeg;
     const auto poseAt = [&](double pos) {
         return y ? translated(centre_, {0.0, pos, 0.0}) : rotated(centre_, Eigen::Vector3d::UnitZ(), pos);
     };
-    // The z scan aligns the array with the artery: aligned, the lumen is widest across the whole image,
-    // wherever the plane cuts it, while the intima score is flat until the plane is also on the axis. The y
-    // scan then finds the intima. (The paper scores both with the intima; this z criterion is our choice.)
-    // Each value is the median of the phase's last three frames, against speckle.
-    int metric = 0;
-    const bool scored = image_ && image_->frameS >= phaseS_ && image_->vessel;
-    if (scored) {
-        recent_[recentCount_++ % recent_.size()] =
-            y ? image_->intimaScore : static_cast<int>(std::lround(100.0 * image_->diameterMm));
+    // The intima score of a frame is the median of the phase's last three, against speckle.
+    int score = 0;
+    const bool fresh = image_ && image_->frameS >= phaseS_ && image_->vessel;
+    if (fresh) {
+        recent_[recentCount_++ % recent_.size()] = image_->intimaScore;
         std::array<int, 3> v = recent_;
         const auto n = static_cast<std::ptrdiff_t>(std::min<std::size_t>(recentCount_, v.size()));
         std::sort(v.begin(), v.begin() + n);
-        metric = v[static_cast<std::size_t>(n / 2)];
+        score = v[static_cast<std::size_t>(n / 2)];
     }
+    const double tolerance = y ? kOnAxisMm : kAlignedRad;
     switch (phase_) {
         case Phase::None:
         case Phase::ToStart:
-            maxAt_ = -range;
             sweepPos_ = std::max(-range, sweepPos_ - 2.0 * speed * dtS_);
             if (moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS) &&
                 sweepPos_ <= -range) {
                 sweepMax_ = 0;
+                profile_.clear();
                 setPhase(Phase::Sweep);
             }
             break;
-        case Phase::Sweep:
+        case Phase::Sweep: {
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-            if (scored && metric > sweepMax_) {
-                sweepMax_ = metric;
-                maxAt_ = sweepPos_;
+            if (image_ && image_->frameS >= phaseS_) {
+                profile_.add(sweepPos_, image_->vessel ? image_->diameterMm : 0.0, score);
             }
-            if (sweepPos_ >= range) {
-                if (sweepMax_ > 0 && y && maxAt_ > 0.7 * range && recentred_ < kMaxRecentres) {
-                    // The score was still rising at the end: the artery lies beyond; scan again about there.
-                    ++recentred_;
-                    centre_ = poseAt(maxAt_);
-                    sweepPos_ = 0.0;
-                    setPhase(Phase::ToStart);
-                    break;
+            if (sweepPos_ < range) {
+                break;
+            }
+            // The vessel followed is the one at the scan's centre, where the last pass left it.
+            const std::optional<double> peak = profile_.peak(0.0);
+            if (!peak) {
+                if (++intimaAttempts_ > params_.maxIntimaAttempts) {
+                    beginCcaSearch(in.tS, false);
+                    return;
                 }
-                if (sweepMax_ <= 0) {
-                    if (++intimaAttempts_ > params_.maxIntimaAttempts) {
-                        beginCcaSearch(in.tS, false);
-                        return;
-                    }
-                    setPhase(Phase::ToStart);
-                } else {
-                    setPhase(Phase::Return);
-                }
+                setPhase(Phase::ToStart);
+            } else if (std::abs(*peak) > 0.8 * range && recentred_ < kMaxRecentres) {
+                // The lumen was still widening at the end: the axis lies beyond; scan again about there.
+                ++recentred_;
+                centre_ = poseAt(*peak);
+                sweepPos_ = 0.0;
+                setPhase(Phase::ToStart);
+            } else {
+                // The best score crossing the artery: the paper's "maximum score during the scan", taken
+                // over the artery itself so that a neighbouring vessel or a speckle outlier does not set it.
+                peakAt_ = *peak;
+                sweepMax_ = profile_.bestScoreNear(peakAt_, kScoreNearMm);
+                setPhase(Phase::Return);
             }
             break;
-        case Phase::Return: {
-            sweepPos_ = std::max(-range, sweepPos_ - speed * dtS_);
+        }
+        case Phase::Return:
+            if (y) {
+                // Back to the start without stopping: the skin drags the tissue along with the probe, so the
+                // image lags the probe by the drag, one way on each pass. The peak was fitted moving forward;
+                // it is only where it was seen when approached moving forward again (Final).
+                sweepPos_ = std::max(-range, sweepPos_ - 2.0 * speed * dtS_);
+                (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
+                if (sweepPos_ <= -range) {
+                    setPhase(Phase::Final);
+                }
+                break;
+            }
+            [[fallthrough]];
+        case Phase::Final: {
+            const double direction = y ? 1.0 : -1.0;
+            sweepPos_ = std::clamp(sweepPos_ + direction * speed * dtS_, -range, range);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-            const int stopAt =
-                static_cast<int>(std::ceil((y ? params_.intimaStopFraction : kAlignFraction) * sweepMax_));
-            if (scored && metric >= stopAt) {
+            const bool atPeak = std::abs(sweepPos_ - peakAt_) <= tolerance;
+            const bool scoreOk = score >= static_cast<int>(std::ceil(params_.intimaStopFraction * sweepMax_));
+            if (atPeak && (!y || (fresh && scoreOk))) {
                 if (y) {
                     bestScore_ = std::max(bestScore_, sweepMax_);
                 }
@@ -392,7 +405,6 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 intimaAttempts_ = 0;
                 if (++intimaPass_ < kIntimaPasses) {
                     axis_ = Axis::Y;
-                    sweepMax_ = 0;
                     setPhase(Phase::ToStart);
                 } else {
                     lowFrames_ = 0;
@@ -400,17 +412,17 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                     if (!firstHoldS_) {
                         firstHoldS_ = in.tS;
                     }
-                    enter(State::Holding, in.tS, "intima score %d, %.0f%% of the best %d",
-                          image_->intimaScore, 100.0 * image_->intimaScore / std::max(1, bestScore_),
-                          bestScore_);
+                    enter(State::Holding, in.tS,
+                          "intima score %d, %.0f%% of the best %d, on the lumen's widest", score,
+                          100.0 * score / std::max(1, bestScore_), bestScore_);
                 }
-            } else if (sweepPos_ <= -range) {
+            } else if (direction * (sweepPos_ - peakAt_) > tolerance || direction * sweepPos_ >= range) {
+                // Passed the peak without the score: scan again.
                 if (++intimaAttempts_ > params_.maxIntimaAttempts) {
                     beginCcaSearch(in.tS, false);
                     return;
                 }
-                sweepMax_ = 0;
-                setPhase(Phase::Sweep);
+                setPhase(Phase::ToStart);
             }
             break;
         }

@@ -398,11 +398,15 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         }
     }
     frame_.contactFraction = static_cast<double>(contactColumns) / w;
-
-    // The point-spread function: axial pulse and lateral beam, both Gaussian (FWHM = the resolutions).
-    cv::sepFilter2D(field_, transposed_, CV_32F, axialKernel_, lateralKernel_, cv::Point(-1, -1), 0.0,
-                    cv::BORDER_REFLECT_101);
-    cv::transpose(transposed_, blurred_);
+    if (contactColumns == 0) {
+        blurred_.create(h, w, CV_32FC2);  // nothing but the probe's own noise: the blur of zero is zero
+        blurred_.setTo(cv::Scalar::all(0.0));
+    } else {
+        // The point-spread function: axial pulse and lateral beam, both Gaussian (FWHM = the resolutions).
+        cv::sepFilter2D(field_, transposed_, CV_32F, axialKernel_, lateralKernel_, cv::Point(-1, -1), 0.0,
+                        cv::BORDER_REFLECT_101);
+        cv::transpose(transposed_, blurred_);
+    }
     // Envelope with the probe's electronic noise (it changes every frame), then log compression.
     std::uint64_t noiseState = mix(static_cast<std::uint64_t>(std::llround(tS * 1e4)) + s.seed) | 1U;
     const float noise = static_cast<float>(kWhiteAmplitude * std::pow(10.0, -spec_.dynamicRangeDb / 20.0));

@@ -36,7 +36,6 @@ namespace sonopilot::runtime {
 class ScanRig;
 
 struct ScanOptions {
-    bool realtime = false;
     double fps = 20.0;               ///< the B-mode frame rate (the seed paper's scanner: about 20)
     double holdConfirmS = 3.0;       ///< held this long (after the last motion event) ends the run
     double analysisLatencyS = 0.02;  ///< headless: acquisition and analysis time charged to each frame

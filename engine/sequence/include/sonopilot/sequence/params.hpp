@@ -11,8 +11,8 @@ namespace sonopilot::sequence {
 
 struct SequenceParams {
     // Contact and the surface path (Fig. 5b)
-    double approachSpeedMmS = 4.0;        ///< moving down towards the skin
-    double moveSpeedMmS = 8.0;            ///< up and forward moves off the skin
+    double approachSpeedMmS = 6.0;        ///< moving down towards the skin
+    double moveSpeedMmS = 15.0;           ///< up and forward moves off the skin
     double maxContactTravelMm = 30.0;     ///< down this far with no contact: give up
     double scanIndentationMm = 2.0;       ///< pressed in below first contact while imaging
     double surfaceUpMm = 10.0;            ///< b
@@ -32,9 +32,9 @@ struct SequenceParams {
     double ijvExclusionMm = 4.0;  ///< path length either side of a rejected IJV not searched again
     // Intima search (Fig. 6b) and hold
     double intimaRangeMm = 2.5;  ///< y scan: +-this about where the CCA was found
-    double intimaSpeedMmS = 1.5;
+    double intimaSpeedMmS = 2.0;
     double intimaRangeDeg = 6.0;  ///< z rotation scan
-    double intimaSpeedDegS = 3.0;
+    double intimaSpeedDegS = 4.0;
     double intimaStopFraction = 0.8;  ///< stop on the way back at this fraction of the best score
     double holdFraction = 0.5;        ///< hold while the score stays at or above this fraction
     int maxIntimaAttempts = 3;

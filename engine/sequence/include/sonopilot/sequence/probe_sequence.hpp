@@ -17,6 +17,7 @@
 
 #include "sonopilot/motion/safety_limiter.hpp"
 #include "sonopilot/sequence/feedback.hpp"
+#include "sonopilot/sequence/lumen_profile.hpp"
 #include "sonopilot/sequence/params.hpp"
 #include "sonopilot/sequence/surface_path.hpp"
 
@@ -98,7 +99,8 @@ private:
         Release,
         ToStart,
         Sweep,
-        Return
+        Return,
+        Final
     };
     enum class Axis { Y, Z };
 
@@ -181,7 +183,8 @@ private:
     int sweepMax_ = 0;
     int intimaAttempts_ = 0;
     int intimaPass_ = 0;
-    double maxAt_ = 0.0;  ///< where in the sweep the best value was
+    LumenProfile profile_;
+    double peakAt_ = 0.0;  ///< where the lumen was widest in the last sweep
     int recentred_ = 0;
     bool partialSeen_ = false;
     std::array<int, 3> recent_{};  ///< the intima search's last metric values, for their median

@@ -1,0 +1,183 @@
+// The autonomous sequence in closed loop on the virtual patient, headless: a subject scanned from Start to a
+// held intima image within the limits; the safe reaction, and its log line, to each fault injected mid-scan;
+// and a small default cohort, every run of which stays inside the safety limits.
+
+#include <QtTest>
+#include <mutex>
+
+#include "sonopilot/core/config.hpp"
+#include "sonopilot/core/log.hpp"
+#include "sonopilot/devices/simulated_can_bus.hpp"
+#include "sonopilot/devices/simulated_drives.hpp"
+#include "sonopilot/runtime/scan.hpp"
+#include "sonopilot/sim/cohort.hpp"
+
+using namespace sonopilot;
+
+namespace {
+
+class CollectingSink final : public log::Sink {
+public:
+    void write(const log::Record& record) override {
+        const std::lock_guard lock(mutex_);
+        lines_.emplace_back(std::string(record.categoryView()) + ": " + std::string(record.messageView()));
+    }
+    [[nodiscard]] bool contains(const std::string& text) const {
+        const std::lock_guard lock(mutex_);
+        return std::any_of(lines_.begin(), lines_.end(),
+                           [&](const std::string& l) { return l.find(text) != std::string::npos; });
+    }
+
+private:
+    mutable std::mutex mutex_;
+    std::vector<std::string> lines_;
+};
+
+config::Config withRobot(const char* backend) {
+    config::Config c;
+    c.set(std::string("devices.robot.backend=") + backend);
+    return c;
+}
+
+// A subject of the default cohort that the sequence holds (the cohort test below covers the others).
+sim::Subject typicalSubject() {
+    return sim::drawCohort(3, 1, false)[2];
+}
+
+std::vector<std::string> visited(const runtime::ScanReport& r) {
+    std::vector<std::string> names;
+    for (const auto& [name, s] : r.states) {
+        if (names.empty() || names.back() != name) {
+            names.push_back(name);
+        }
+    }
+    return names;
+}
+
+}  // namespace
+
+class TestScan : public QObject {
+    Q_OBJECT
+
+private slots:
+    void aSubjectIsScannedToAHold() {
+        const runtime::ScanReport r = runtime::runScan(typicalSubject(), withRobot("sim"));
+        qInfo("%s", r.toJson().dump().c_str());
+        QVERIFY2(r.success, r.toJson().dump().c_str());
+        QCOMPARE(r.outcome, std::string("holding"));
+        QVERIFY(r.planeOffsetMm <= 0.5);
+        QVERIFY(r.heldCca);
+        QVERIFY(r.timeToHoldS && *r.timeToHoldS < 120.0);
+        QCOMPARE(r.limiterRejections, 0U);
+        QVERIFY(r.maxForceN < motion::defaultLimits(motion::Mechanism::Ups).maxForceN);
+        // The paper's order (a search may run again after an unsuccessful intima search), ending held.
+        const std::vector<std::string> expected{"contact", "surface_path", "cca_search", "ijv_test",
+                                                "intima_search"};
+        const auto states = visited(r);
+        QVERIFY2(std::equal(expected.begin(), expected.end(), states.begin()) && states.back() == "holding",
+                 qPrintable(QString::fromStdString(r.toJson()["states"].dump())));
+        QVERIFY(r.latency.count() > 100);
+        QVERIFY(r.latency.quantileMs(0.5) >= 20.0 &&
+                r.latency.quantileMs(0.99) < 30.0);  // 20 ms analysis + a cycle
+    }
+
+    void faultsMidScanEndSafely_data() {
+        QTest::addColumn<QString>("fault");
+        QTest::addColumn<QString>("backend");
+        QTest::addColumn<QString>("outcome");
+        QTest::addColumn<QString>("logLine");
+        QTest::newRow("frame stream stall") << "stall"
+                                            << "sim"
+                                            << "faulted"
+                                            << "no usable B-mode frame";
+        QTest::newRow("corrupt frames") << "corrupt"
+                                        << "sim"
+                                        << "faulted"
+                                        << "corrupt B-mode frame";
+        QTest::newRow("drive fault") << "drive"
+                                     << "sim"
+                                     << "faulted"
+                                     << "the robot stopped";
+        QTest::newRow("CAN heartbeat loss") << "heartbeat"
+                                            << "canopen-sim"
+                                            << "faulted"
+                                            << "heartbeat";
+        QTest::newRow("Stop press") << "stop"
+                                    << "sim"
+                                    << "stopped"
+                                    << "operator pressed Stop";
+    }
+    void faultsMidScanEndSafely() {
+        QFETCH(QString, fault);
+        QFETCH(QString, backend);
+        QFETCH(QString, outcome);
+        QFETCH(QString, logLine);
+        auto sink = std::make_shared<CollectingSink>();
+        const log::ScopedSink scoped(log::global(), sink);
+        constexpr double kAtS = 6.0;  // then, once the probe is pressed on the skin (the surface path)
+        bool injected = false;
+        double skinContactAtFault = 0.0;
+        runtime::ScanOptions options;
+        options.onCycle = [&](runtime::ScanRig& rig, double t) {
+            if (injected || t < kAtS || rig.patient().contact().indentationMm < 0.5) {
+                return;
+            }
+            injected = true;
+            skinContactAtFault = rig.patient().contact().indentationMm;
+            if (fault == "stall") {
+                rig.stallStream = true;
+            } else if (fault == "corrupt") {
+                rig.corruptFrames = true;
+            } else if (fault == "drive") {
+                dynamic_cast<devices::SimulatedDrives&>(rig.drives()).injectFault(2, "following error", t);
+            } else if (fault == "heartbeat") {
+                dynamic_cast<devices::SimulatedCanRobot&>(rig.drives())
+                    .bus()
+                    .drives->silenceHeartbeat(4, true);
+            } else {
+                rig.pilot().command(runtime::OperatorCommand::Stop);
+            }
+        };
+        const runtime::ScanReport r =
+            runtime::runScan(typicalSubject(), withRobot(backend.toStdString().c_str()), options);
+        log::global().flush();
+        QVERIFY(injected);
+        QVERIFY2(skinContactAtFault >= 0.5, "the fault came while the probe was on the skin");
+        QCOMPARE(QString::fromStdString(r.outcome), outcome);
+        QVERIFY2(sink->contains(logLine.toStdString()), qPrintable(logLine));
+        QCOMPARE(r.limiterRejections, 0U);
+        QVERIFY2(r.simTimeS < kAtS + 20.0, qPrintable(QString::number(r.simTimeS)));  // it reacted and ended
+        const auto states = visited(r);
+        if (fault == "drive" || fault == "heartbeat") {
+            // The drives stopped themselves: nothing may move them any more, so no retract, a quick stop.
+            QVERIFY(std::find(states.begin(), states.end(), "retracting") == states.end());
+        } else {
+            // The robot still works: a controlled retract, lifting the probe off the skin.
+            QVERIFY(std::find(states.begin(), states.end(), "retracting") != states.end());
+        }
+    }
+
+    void aDefaultCohortStaysInsideTheLimits() {
+        // Every run of a small default cohort: no command the limiter had to reject, the contact force under
+        // its limit. The success rate is reported (the target is 95% on 30 subjects; see
+        // docs/sequence.md for where it stands), and must not fall below what it reaches now.
+        const auto subjects = sim::drawCohort(10, 1, false);
+        const auto reports = runtime::runScans(subjects, withRobot("sim"), {}, 2);
+        const double limitN = motion::defaultLimits(motion::Mechanism::Ups).maxForceN;
+        int success = 0;
+        for (const auto& r : reports) {
+            QCOMPARE(r.limiterRejections, 0U);
+            QVERIFY2(r.maxForceN < limitN, r.toJson().dump().c_str());
+            success += r.success ? 1 : 0;
+        }
+        std::vector<nlohmann::json> lines;
+        for (const auto& r : reports) {
+            lines.push_back(r.toJson());
+        }
+        qInfo("%s", runtime::summarise(lines).dump().c_str());
+        QVERIFY2(success >= 5, qPrintable(QString::number(success)));
+    }
+};
+
+QTEST_GUILESS_MAIN(TestScan)
+#include "test_scan.moc"

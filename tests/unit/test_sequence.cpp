@@ -1,0 +1,271 @@
+// The probe sequence without the virtual patient: the lumen-profile peak, the surface path, the parameters,
+// and the state machine's guarded transitions driven by scripted image results and robot states.
+
+#include <QtTest>
+
+#include "sonopilot/core/config.hpp"
+#include "sonopilot/core/errors.hpp"
+#include "sonopilot/sequence/lumen_profile.hpp"
+#include "sonopilot/sequence/probe_sequence.hpp"
+#include "sonopilot/sequence/surface_path.hpp"
+
+using namespace sonopilot;
+using namespace sonopilot::sequence;
+
+namespace {
+
+constexpr double kCycleS = 0.005;
+
+// The probe's Start pose: 150 mm below the base, the beam along base -z.
+Eigen::Isometry3d startPose() {
+    Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+    p.linear() = Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    p.translation() = Eigen::Vector3d(0.0, 0.0, 90.0);
+    return p;
+}
+
+// Drives a sequence cycle by cycle on a scripted time line; the robot follows every target exactly.
+struct Script {
+    ProbeSequence seq;
+    double t = 0.0;
+    Eigen::Isometry3d setpoint = startPose();
+    std::uint64_t frame = 0;
+    SequenceOutput last;
+
+    explicit Script(SequenceParams p = {}) : seq(p) {}
+
+    SequenceOutput cycle(std::optional<ImageFeedback> image = std::nullopt, bool ready = true,
+                         bool faulted = false, bool manual = false) {
+        t += kCycleS;
+        SequenceInput in{
+            .tS = t, .setpoint = setpoint, .robotReady = ready, .robotFaulted = faulted, .manual = manual};
+        in.image = image;
+        last = seq.cycle(in);
+        if (last.target) {
+            setpoint = *last.target;
+        }
+        return last;
+    }
+    // A fresh analysed frame taken now.
+    ImageFeedback image(bool tissue, bool contactEvent = false) {
+        ImageFeedback f;
+        f.frameIndex = ++frame;
+        f.frameS = t;
+        f.analysedS = t;
+        f.ok = true;
+        f.tissueVisible = tissue;
+        f.contactEvent = contactEvent;
+        return f;
+    }
+    // Cycles `seconds` with a frame every 50 ms.
+    void run(double seconds, bool tissue) {
+        for (int k = 0; k < static_cast<int>(seconds / kCycleS); ++k) {
+            (void)cycle(k % 10 == 0 ? std::optional<ImageFeedback>(image(tissue)) : std::nullopt);
+        }
+    }
+    // Down to contact: starts, approaches off the skin, then the frame that shows tissue.
+    void reachContact() {
+        seq.start(t);
+        run(0.5, false);
+        (void)cycle(image(true, true));
+        run(1.0, true);
+    }
+};
+
+}  // namespace
+
+class TestSequence : public QObject {
+    Q_OBJECT
+
+private slots:
+    void lumenProfileFindsTheAxis_data() {
+        QTest::addColumn<double>("axisMm");
+        QTest::addColumn<double>("noiseMm");
+        QTest::addColumn<double>("tolerance");
+        QTest::newRow("centred, clean") << 0.0 << 0.0 << 0.02;
+        QTest::newRow("left, clean") << -0.7 << 0.0 << 0.02;
+        QTest::newRow("right, noisy") << 1.1 << 0.3 << 0.2;
+        QTest::newRow("left, noisy") << -0.4 << 0.3 << 0.2;
+    }
+    void lumenProfileFindsTheAxis() {
+        QFETCH(double, axisMm);
+        QFETCH(double, noiseMm);
+        QFETCH(double, tolerance);
+        constexpr double kRadius = 3.2;
+        LumenProfile profile;
+        std::uint64_t state = 12345;
+        for (double p = -2.5; p <= 2.5; p += 0.05) {
+            state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+            const double u = static_cast<double>(state >> 11U) / 9007199254740992.0 - 0.5;  // [-0.5, 0.5)
+            const double y = p - axisMm;
+            profile.add(p, 2.0 * std::sqrt(kRadius * kRadius - y * y) + 2.0 * noiseMm * u, 400);
+        }
+        const auto peak = profile.peak(0.0);
+        QVERIFY(peak.has_value());
+        QVERIFY2(std::abs(*peak - axisMm) < tolerance,
+                 qPrintable(QString("%1 vs %2").arg(*peak).arg(axisMm)));
+    }
+
+    void lumenProfileFollowsTheAnchoredVessel() {
+        // The artery about -1 mm, a gap, then a wider vein about +3.5 mm (its near half in the scan).
+        LumenProfile profile;
+        for (double p = -2.5; p <= 4.0; p += 0.05) {
+            double d = 0.0;
+            if (std::abs(p + 1.0) < 1.4) {
+                d = 2.0 * std::sqrt(3.0 * 3.0 - (p + 1.0) * (p + 1.0));
+            } else if (p > 1.2) {
+                d = 2.0 * std::sqrt(std::max(0.0, 5.0 * 5.0 - (p - 3.5) * (p - 3.5)));
+            }
+            profile.add(p, d, p < 0.0 ? 800 : 300);
+        }
+        const auto artery = profile.peak(0.0);
+        QVERIFY(artery && std::abs(*artery + 1.0) < 0.05);
+        const auto vein = profile.peak(3.0);
+        QVERIFY(vein && *vein > 2.0);
+        QCOMPARE(profile.bestScoreNear(-1.0, 0.5), 800);
+        QCOMPARE(LumenProfile{}.peak(0.0), std::optional<double>());
+    }
+
+    void surfacePathPassesThroughItsPoints() {
+        // Four points 7.5 mm apart on a 58 mm neck, each normal to the skin.
+        SurfacePath path;
+        constexpr double kR = 58.0;
+        for (int k = 0; k < 4; ++k) {
+            const double a = k * 7.5 / kR;
+            Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+            p.linear() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix();
+            p.translation() = Eigen::Vector3d(0.0, kR * std::sin(a), kR * std::cos(a));
+            QVERIFY(path.add(p));
+        }
+        QCOMPARE(path.size(), 4);
+        for (int k = 0; k < 4; ++k) {
+            const double a = k * 7.5 / kR;
+            QVERIFY(
+                (path.at(k).translation() - Eigen::Vector3d(0.0, kR * std::sin(a), kR * std::cos(a))).norm() <
+                1e-9);
+        }
+        // Between points the spline stays on the circle within 0.05 mm, and the probe turns halfway.
+        const Eigen::Isometry3d mid = path.at(1.5);
+        QVERIFY2(std::abs(mid.translation().norm() - kR) < 0.05,
+                 qPrintable(QString::number(mid.translation().norm())));
+        const double angle = Eigen::AngleAxisd(mid.linear()).angle();
+        QVERIFY(std::abs(angle - 1.5 * 7.5 / kR) < 1e-6);
+        QVERIFY(std::abs(path.mmPerUnit(1.5) - 7.5) < 0.1);
+        QCOMPARE(path.at(-1.0).translation(), path.at(0.0).translation());  // clamped to the path
+    }
+
+    void paramsHaveThePapersDefaults() {
+        const SequenceParams p = sequenceParamsFromConfig(config::Config{});
+        QCOMPARE(p.surfaceUpMm, 10.0);
+        QCOMPARE(p.surfaceForwardMm, 7.5);
+        QCOMPARE(p.surfaceSteps, 3);
+        QCOMPARE(p.ijvPressMm, 7.0);
+        QCOMPARE(p.intimaStopFraction, 0.8);
+        QCOMPARE(p.holdFraction, 0.5);
+        QCOMPARE(p.timeBudgetS, 120.0);
+        QCOMPARE(p.forwardSign, -1.0);
+        config::Config c;
+        c.set("sequence.hold_fraction=0.9");
+        QVERIFY_THROWS_EXCEPTION(ConfigError, (void)sequenceParamsFromConfig(c));
+    }
+
+    void startIsRefusedWhileTheRobotIsNotReady() {
+        Script s;
+        s.seq.start(s.t);
+        const auto out = s.cycle(std::nullopt, false);
+        QCOMPARE(s.seq.state(), State::Faulted);
+        QVERIFY(!out.target);
+        QVERIFY(std::string(s.seq.lastReason()).find("not enabled") != std::string::npos);
+    }
+
+    void contactMovesDownUntilTheImageSaysContact() {
+        Script s;
+        s.seq.start(s.t);
+        s.run(1.0, false);
+        QCOMPARE(s.seq.state(), State::Contact);
+        // Moved along the beam (base -z) at the approach speed, nowhere else.
+        const Eigen::Vector3d moved = s.setpoint.translation() - startPose().translation();
+        QVERIFY2(std::abs(moved.z() + SequenceParams{}.approachSpeedMmS * 1.0) < 0.1,
+                 qPrintable(QString::number(moved.z())));
+        QVERIFY(moved.head<2>().norm() < 1e-9);
+        // A stale frame says nothing; a fresh one with contact sets the skin plane.
+        ImageFeedback stale = s.image(true, true);
+        stale.frameS = s.t - 1.0;
+        QVERIFY(!s.cycle(stale).skinContact);
+        QCOMPARE(s.seq.state(), State::Contact);
+        const auto out = s.cycle(s.image(true, true));
+        QVERIFY(out.skinContact.has_value());
+        s.run(1.0, true);
+        QCOMPARE(s.seq.state(), State::SurfacePath);
+        QCOMPARE(s.seq.transitions().back().to, State::SurfacePath);
+    }
+
+    void stopRetractsToTheSafeHeight() {
+        Script s;
+        s.reachContact();
+        const Eigen::Vector3d skin = s.setpoint.translation();
+        s.seq.stop(s.t);
+        QCOMPARE(s.seq.state(), State::Retracting);
+        s.run(5.0, true);
+        QCOMPARE(s.seq.state(), State::Stopped);
+        const double heightMm = s.setpoint.translation().z() - skin.z();  // base z is up, away from the skin
+        QVERIFY2(heightMm > SequenceParams{}.retractHeightMm - 5.0, qPrintable(QString::number(heightMm)));
+        QVERIFY(!s.cycle(s.image(false)).target);  // nothing commanded once stopped
+        QVERIFY(std::string(s.seq.transitions()[s.seq.transitions().size() - 2].reason.data()) ==
+                "operator pressed Stop");
+    }
+
+    void pauseHoldsAndResumeGoesOn() {
+        Script s;
+        s.reachContact();
+        s.run(0.3, true);
+        s.seq.pause(s.t);
+        QCOMPARE(s.seq.state(), State::Paused);
+        const Eigen::Vector3d held = s.setpoint.translation();
+        s.run(2.0, true);
+        QVERIFY((s.setpoint.translation() - held).norm() < 1e-9);
+        s.seq.resume(s.t);
+        QCOMPARE(s.seq.state(), State::SurfacePath);
+        s.run(0.5, true);
+        QVERIFY((s.setpoint.translation() - held).norm() > 1.0);
+    }
+
+    void aLostStreamRetracts() {
+        Script s;
+        s.reachContact();
+        for (int k = 0; k < 200; ++k) {  // 1 s with no frame
+            (void)s.cycle();
+        }
+        QCOMPARE(s.seq.state(), State::Retracting);
+        QVERIFY(std::string(s.seq.lastReason()).find("no usable B-mode frame") != std::string::npos);
+        s.run(5.0, false);
+        QCOMPARE(s.seq.state(), State::Faulted);
+    }
+
+    void aDriveFaultStopsAtOnce() {
+        Script s;
+        s.reachContact();
+        const auto out = s.cycle(s.image(true), true, true);
+        QVERIFY(out.quickStop);
+        QVERIFY(!out.target);
+        QCOMPARE(s.seq.state(), State::Faulted);
+    }
+
+    void theJoystickTakesOverAndHandsBack() {
+        Script s;
+        s.reachContact();
+        auto out = s.cycle(s.image(true), true, false, true);
+        QCOMPARE(s.seq.state(), State::Manual);
+        QVERIFY(!out.target);
+        // The operator lifts the probe off and lets go: the sequence starts over with the approach.
+        s.setpoint.translation().z() += 15.0;
+        const Eigen::Vector3d lifted = s.setpoint.translation();
+        (void)s.cycle(s.image(false), true, false, false);
+        QCOMPARE(s.seq.state(), State::Contact);
+        out = s.cycle();
+        QVERIFY(out.target && (out.target->translation() - lifted).norm() < 0.1);  // from where it was left
+    }
+};
+
+QTEST_GUILESS_MAIN(TestSequence)
+#include "test_sequence.moc"
