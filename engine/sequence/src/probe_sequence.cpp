@@ -12,7 +12,6 @@
 namespace sonopilot::sequence {
 namespace {
 
-using detail::rotated;
 using detail::translated;
 
 constexpr log::Category kLog{"sequence"};
