@@ -77,8 +77,9 @@ private slots:
         QVERIFY2(std::equal(expected.begin(), expected.end(), states.begin()) && states.back() == "holding",
                  qPrintable(QString::fromStdString(r.toJson()["states"].dump())));
         QVERIFY(r.latency.count() > 100);
-        QVERIFY(r.latency.quantileMs(0.5) >= 20.0 &&
-                r.latency.quantileMs(0.99) < 30.0);  // 20 ms analysis + a cycle
+        // The modelled 20 ms of acquisition and analysis, plus at most a control cycle (0.1 ms bins).
+        QVERIFY2(r.latency.quantileMs(0.5) >= 19.9 && r.latency.quantileMs(0.99) < 26.0,
+                 qPrintable(QString::number(r.latency.quantileMs(0.5))));
     }
 
     void faultsMidScanEndSafely_data() {
@@ -160,7 +161,7 @@ private slots:
     void aDefaultCohortStaysInsideTheLimits() {
         // Every run of a small default cohort: no command the limiter had to reject, the contact force under
         // its limit. The success rate is reported (the target is 95% on 30 subjects; see
-        // docs/sequence.md for where it stands), and must not fall below what it reaches now.
+        // docs/sequence.md for where it stands), and must not fall below what it reaches now (9 of these 10).
         const auto subjects = sim::drawCohort(10, 1, false);
         const auto reports = runtime::runScans(subjects, withRobot("sim"), {}, 2);
         const double limitN = motion::defaultLimits(motion::Mechanism::Ups).maxForceN;
@@ -175,7 +176,7 @@ private slots:
             lines.push_back(r.toJson());
         }
         qInfo("%s", runtime::summarise(lines).dump().c_str());
-        QVERIFY2(success >= 5, qPrintable(QString::number(success)));
+        QVERIFY2(success >= 7, qPrintable(QString::number(success)));
     }
 };
 

@@ -18,17 +18,24 @@ constexpr int kDiameterFrames = 5;          // frames whose median diameter the 
 constexpr int kPressedFrames = 7;           // frames looked at under the press
 constexpr double kSettleS = 0.3;            // after the press, before measuring
 constexpr double kTurnRadS = 10.0 * kDeg;   // rotation speed of moves that are not scans
-constexpr int kIntimaPasses = 2;            // z (alignment), then y (the intima)
-constexpr double kOnAxisMm = 0.4;           // y: the window about the lumen's widest where the score decides
+constexpr int kIntimaPasses = 3;            // y (onto the axis), z (alignment), y again (the intima)
+constexpr double kOnAxisMm = 0.3;           // y: the window about the lumen's widest where the score decides
 constexpr double kAlignedRad = 0.5 * kDeg;  // z: likewise
 constexpr double kScoreNearMm = 0.75;       // y: the best score is taken this close to the peak
-constexpr int kMaxRecentres = 2;  // y: scans moved on towards a score still rising at the range's end    //
-                                  // z: stop on the way back at this fraction of the widest lumen
+constexpr double kCoarseMm = 0.25;          // y, first pass: stop this close to the lumen's widest
+constexpr int kMaxRecentres = 2;  // y: scans moved on towards a lumen still widening at the range's end
 
-double median(std::array<double, 8> v, int n) {
-    std::sort(v.begin(), v.begin() + n);
-    return n % 2 == 1 ? v[static_cast<std::size_t>(n / 2)]
-                      : 0.5 * (v[static_cast<std::size_t>(n / 2 - 1)] + v[static_cast<std::size_t>(n / 2)]);
+// The median of the first n values (n >= 1). A small insertion sort: std::sort on these few values trips
+// GCC 12's -Warray-bounds (a false positive) under the sanitizer build's optimisation.
+template <typename T, std::size_t N>
+T median(std::array<T, N> v, std::size_t n) {
+    n = std::min(n, N);
+    for (std::size_t i = 1; i < n; ++i) {
+        for (std::size_t j = i; j > 0 && v[j] < v[j - 1]; --j) {
+            std::swap(v[j], v[j - 1]);
+        }
+    }
+    return n % 2 == 1 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
 }
 
 // Search angles about the beam: 0, +step, -step, +2 step, -2 step, ...
@@ -220,7 +227,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 }
             }
             if (diameterCount_ >= kDiameterFrames) {
-                diameterBeforeMm_ = median(diameters_, diameterCount_);
+                diameterBeforeMm_ = median(diameters_, static_cast<std::size_t>(diameterCount_));
                 // The skin here is the path's contact pose: the press and the limiter's indentation limit
                 // count from it.
                 {
@@ -255,7 +262,8 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 }
             }
             if (framesSeen_ >= kPressedFrames) {
-                const double after = diameterCount_ >= 2 ? median(diameters_, diameterCount_) : 0.0;
+                const double after =
+                    diameterCount_ >= 2 ? median(diameters_, static_cast<std::size_t>(diameterCount_)) : 0.0;
                 ijvChange_ = diameterBeforeMm_ > 0.0 ? (diameterBeforeMm_ - after) / diameterBeforeMm_ : 1.0;
                 ijvAfterMm_ = after;
                 setPhase(Phase::Release);
@@ -292,7 +300,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
 }
 
 void ProbeSequence::beginIntimaSearch(double tS) {
-    axis_ = Axis::Z;
+    axis_ = Axis::Y;
     recentred_ = 0;
     intimaPass_ = 0;
     centre_ = cmd_;
@@ -312,11 +320,13 @@ void ProbeSequence::beginIntimaSearch(double tS) {
 void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     const double turned = applyPartialContact();
     centre_ = rotated(centre_, Eigen::Vector3d::UnitY(), turned);
-    // Two scans and returns: about z, which aligns the array with the artery, then in y, which puts the plane
-    // on its axis. The paper has y then z, both judged by the intima score alone. On images where the double
-    // line is faint, the score hardly changes across the artery, so each scan here also fits the lumen's
-    // diameter profile (LumenProfile) and stops on the way back only at its peak: z at the peak alone, y
-    // where the peak and the paper's rule (80% of the best score) agree. Order and profile are our choices.
+    // Three scans and returns: in y, which brings the plane onto the artery's axis; about z, which aligns the
+    // array with it; in y again, for the intima. The paper has y then z, both judged by the intima score
+    // alone. With the array at an angle to the artery the double line spans only part of the image, so the
+    // score hardly changes across it; each scan here also fits the lumen's diameter profile (LumenProfile:
+    // the chord is widest on the axis, and the mean chord widest when aligned, at any angle or offset) and
+    // stops only at its peak: the first two passes at the peak alone, the last where the peak and the paper's
+    // rule (80% of the best score) agree. The extra passes and the profile are our choices.
     const bool y = axis_ == Axis::Y;
     const double range = y ? params_.intimaRangeMm : params_.intimaRangeDeg * kDeg;
     const double speed = y ? params_.intimaSpeedMmS : params_.intimaSpeedDegS * kDeg;
@@ -328,10 +338,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     const bool fresh = image_ && image_->frameS >= phaseS_ && image_->vessel;
     if (fresh) {
         recent_[recentCount_++ % recent_.size()] = image_->intimaScore;
-        std::array<int, 3> v = recent_;
-        const auto n = static_cast<std::ptrdiff_t>(std::min<std::size_t>(recentCount_, v.size()));
-        std::sort(v.begin(), v.begin() + n);
-        score = v[static_cast<std::size_t>(n / 2)];
+        score = median(recent_, std::min<std::size_t>(recentCount_, recent_.size()));
     }
     const double tolerance = y ? kOnAxisMm : kAlignedRad;
     switch (phase_) {
@@ -394,9 +401,12 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             const double direction = y ? 1.0 : -1.0;
             sweepPos_ = std::clamp(sweepPos_ + direction * speed * dtS_, -range, range);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-            const bool atPeak = std::abs(sweepPos_ - peakAt_) <= tolerance;
+            // The first y pass only brings the plane onto the axis (the lumen's widest); the last one also
+            // asks for the paper's 80%.
+            const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
+            const bool atPeak = std::abs(sweepPos_ - peakAt_) <= (finalPass ? tolerance : kCoarseMm);
             const bool scoreOk = score >= static_cast<int>(std::ceil(params_.intimaStopFraction * sweepMax_));
-            if (atPeak && (!y || (fresh && scoreOk))) {
+            if (atPeak && (!finalPass || (fresh && scoreOk))) {
                 if (y) {
                     bestScore_ = std::max(bestScore_, sweepMax_);
                 }
@@ -404,7 +414,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 sweepPos_ = 0.0;
                 intimaAttempts_ = 0;
                 if (++intimaPass_ < kIntimaPasses) {
-                    axis_ = Axis::Y;
+                    axis_ = y ? Axis::Z : Axis::Y;
                     setPhase(Phase::ToStart);
                 } else {
                     lowFrames_ = 0;
