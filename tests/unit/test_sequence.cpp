@@ -167,6 +167,9 @@ private slots:
         config::Config c;
         c.set("sequence.hold_fraction=0.9");
         QVERIFY_THROWS_EXCEPTION(ConfigError, (void)sequenceParamsFromConfig(c));
+        config::Config press;
+        press.set("safety.max_force_n=8");  // below the IJV press's force cap
+        QVERIFY_THROWS_EXCEPTION(ConfigError, (void)sequenceParamsFromConfig(press));
     }
 
     void startIsRefusedWhileTheRobotIsNotReady() {

@@ -75,6 +75,10 @@ void addSequenceKeys(Schema& s) {
     s.add(integer("sequence.max_search_angles", 5, 1, 9, "CCA search: angles tried before giving up."));
     s.add(number("sequence.ijv_press_mm", 7.0, 1.0, 9.0,
                  "IJV test: press until the face is this far below the skin (paper: 7 mm)."));
+    s.add(
+        number("sequence.max_press_force_n", 9.0, 1.0, 20.0,
+               "The sequence presses no harder: the IJV press stops here, and any state backs off while the "
+               "force is above it (the patient moving into the probe). Below safety.max_force_n."));
     s.add(number("sequence.ijv_change_threshold", 0.3, 0.05, 0.9,
                  "IJV test: relative diameter change under the press that marks the IJV."));
     s.add(integer(

@@ -61,6 +61,7 @@ PilotCommand SequencePilot::cycle(const CycleView& view) {
                       view.robot.state == devices::RobotState::QuickStopped;
     in.manual = view.manual;
     in.limiterRejections = view.limiterRejections;
+    in.forceN = view.robot.contactForceN;
     in.image = results_.take();
     if (in.image) {
         newest_ = in.image;

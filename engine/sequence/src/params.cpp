@@ -23,6 +23,7 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.yawStepDeg = n("sequence.search_yaw_step_deg");
     p.maxSearchAngles = i("sequence.max_search_angles");
     p.ijvPressMm = n("sequence.ijv_press_mm");
+    p.maxPressForceN = n("sequence.max_press_force_n");
     p.ijvChangeThreshold = n("sequence.ijv_change_threshold");
     p.maxIjvAttempts = i("sequence.max_ijv_attempts");
     p.ijvExclusionMm = n("sequence.ijv_exclusion_mm");
@@ -45,6 +46,12 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
         throw ConfigError("sequence.hold_fraction", std::to_string(p.holdFraction),
                           "below sequence.intima_stop_fraction (" + std::to_string(p.intimaStopFraction) +
                               "), or the hold restarts the search it just ended",
+                          "effective configuration");
+    }
+    if (p.maxPressForceN >= c.getNumber("safety.max_force_n")) {
+        throw ConfigError("sequence.max_press_force_n", std::to_string(p.maxPressForceN),
+                          "below safety.max_force_n (" + std::to_string(c.getNumber("safety.max_force_n")) +
+                              "), or the IJV press runs into the limiter",
                           "effective configuration");
     }
     if (p.streamTimeoutS <= p.maxResultAgeS) {

@@ -16,7 +16,9 @@ using detail::translated;
 
 constexpr log::Category kLog{"sequence"};
 constexpr std::size_t kMaxTransitions = 1024;
-constexpr double kArrivedMm = 0.02;  // a move has arrived
+constexpr double kArrivedMm = 0.02;     // a move has arrived
+constexpr double kMaxReliefMm = 10.0;   // the force guard backs off at most this far
+constexpr double kReliefRelease = 0.8;  // and gives it back below this fraction of the press limit
 constexpr double kArrivedRad = 0.0005;
 
 }  // namespace
@@ -97,6 +99,7 @@ void ProbeSequence::start(double tS) {
     skin_.reset();
     path_.clear();
     tiltRad_ = 0.0;
+    reliefMm_ = 0.0;
     ijvRejections_ = 0;
     exclusionCount_ = 0;
     bestScore_ = 0;
@@ -285,7 +288,21 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
     if (state_ == State::Faulted || state_ == State::Stopped) {
         return out;
     }
-    out.target = cmd_;
+    // Force guard: while the contact force is over the press limit (the patient breathing or moving into the
+    // probe), back off along the beam; give the relief back slowly once the force is well under it.
+    if (in.forceN) {
+        const double step = params_.approachSpeedMmS * dtS_;
+        if (*in.forceN > params_.maxPressForceN) {
+            if (reliefMm_ == 0.0) {
+                kLog.log(log::Level::Warn, "contact force %.1f N over %.1f N: backing off", *in.forceN,
+                         params_.maxPressForceN);
+            }
+            reliefMm_ = std::min(reliefMm_ + step, kMaxReliefMm);
+        } else if (*in.forceN < kReliefRelease * params_.maxPressForceN) {
+            reliefMm_ = std::max(0.0, reliefMm_ - 0.5 * step);
+        }
+    }
+    out.target = reliefMm_ > 0.0 ? translated(cmd_, {0.0, 0.0, -reliefMm_}) : cmd_;
     return out;
 }
 

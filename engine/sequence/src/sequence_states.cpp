@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "pose_steps.hpp"
+#include "sonopilot/core/log.hpp"
 #include "sonopilot/sequence/probe_sequence.hpp"
 
 namespace sonopilot::sequence {
@@ -12,6 +13,8 @@ namespace {
 
 using detail::rotated;
 using detail::translated;
+
+constexpr log::Category kLog{"sequence"};
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int kDiameterFrames = 5;          // frames whose median diameter the IJV test compares
@@ -242,18 +245,28 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 setPhase(Phase::Sweep);
             }
             break;
-        case Phase::Press:
-            // Down until the face is ijv_press_mm below the skin (the seed paper's 7 mm press).
-            if (moveToward(translated(anchor_, {0.0, 0.0,
-                                                params_.ijvPressMm -
-                                                    std::max(0.0, skin_->depthMm(anchor_.translation()))}),
-                           params_.approachSpeedMmS, kTurnRadS)) {
+        case Phase::Press: {
+            // Down until the face is ijv_press_mm below the skin (the seed paper's 7 mm press), or until the
+            // contact force reaches max_press_force_n: the recorded skin can lie above the real one (the neck
+            // moves, the tissue shears), and the press must not run into the limiter's force limit.
+            const bool forceReached = in.forceN && *in.forceN >= params_.maxPressForceN;
+            const bool pressed = moveToward(
+                translated(
+                    anchor_,
+                    {0.0, 0.0, params_.ijvPressMm - std::max(0.0, skin_->depthMm(anchor_.translation()))}),
+                params_.approachSpeedMmS, kTurnRadS);
+            if (forceReached || pressed) {
                 pressTop_ = anchor_;
+                if (forceReached) {
+                    kLog.log(log::Level::Info, "IJV press stopped at %.1f N before its depth", *in.forceN);
+                    cmd_ = in.setpoint;  // no deeper than the robot already is
+                }
                 setPhase(Phase::Settle);
                 diameterCount_ = 0;
                 framesSeen_ = 0;
             }
             break;
+        }
         case Phase::Settle:
             if (image_ && in.tS - phaseS_ > kSettleS) {
                 ++framesSeen_;

@@ -27,6 +27,7 @@ struct SequenceParams {
     int maxSearchAngles = 5;
     // IJV test
     double ijvPressMm = 7.0;
+    double maxPressForceN = 9.0;  ///< no harder: the IJV press stops here, and every state backs off above it
     double ijvChangeThreshold = 0.3;  ///< relative diameter change that marks the compressible IJV
     int maxIjvAttempts = 3;
     double ijvExclusionMm = 4.0;  ///< path length either side of a rejected IJV not searched again

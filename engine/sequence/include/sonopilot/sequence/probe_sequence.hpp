@@ -47,6 +47,7 @@ struct SequenceInput {
     bool robotFaulted = false;  ///< the drives stopped themselves (fault, bus-off, quick stop)
     bool manual = false;        ///< the joystick has the robot
     std::uint64_t limiterRejections = 0;
+    std::optional<double> forceN;        ///< the probe's contact force, where the robot measures one
     std::optional<ImageFeedback> image;  ///< the newest analysis result, when one arrived since last cycle
 };
 
@@ -144,7 +145,9 @@ private:
     std::optional<motion::SkinContact> skin_;
     std::optional<motion::SkinContact> skinOut_;  ///< a new contact plane for this cycle's output
     double travelMm_ = 0.0;
-    double tiltRad_ = 0.0;  ///< partial-contact correction about probe y, on top of path poses
+    double tiltRad_ = 0.0;
+    double reliefMm_ = 0.0;  ///< the force guard's back-off along the beam  ///< partial-contact correction
+                             ///< about probe y, on top of path poses
     bool stopRequested_ = false;
     bool startPending_ = false;
     Phase pausedPhase_ = Phase::None;
