@@ -286,42 +286,57 @@
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="68"/>
+        <location filename="../app/cli/scan_command.cpp" line="67"/>
+        <source>Run on the steady clock with the pipeline&apos;s threads (one subject at a time), not as fast as the CPU allows.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="69"/>
+        <source>Press Stop this many seconds after Start.</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="69"/>
+        <source>s</source>
+        <translation type="unfinished"></translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="71"/>
         <source>Seed of the drawn cohort, or a new speckle seed for every subject.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="68"/>
+        <location filename="../app/cli/scan_command.cpp" line="71"/>
         <source>S</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="70"/>
+        <location filename="../app/cli/scan_command.cpp" line="73"/>
         <source>Write each subject&apos;s transitions and frame results to DIR.</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="70"/>
+        <location filename="../app/cli/scan_command.cpp" line="73"/>
         <source>dir</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="71"/>
+        <location filename="../app/cli/scan_command.cpp" line="74"/>
         <source>Run every N-th subject starting at K (0-based).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="71"/>
+        <location filename="../app/cli/scan_command.cpp" line="74"/>
         <source>K/N</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="74"/>
+        <location filename="../app/cli/scan_command.cpp" line="77"/>
         <source>Subjects run at once (headless; default: the CPU&apos;s threads).</source>
         <translation type="unfinished"></translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="74"/>
+        <location filename="../app/cli/scan_command.cpp" line="77"/>
         <source>n</source>
         <translation type="unfinished"></translation>
     </message>

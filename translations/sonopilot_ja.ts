@@ -286,42 +286,57 @@
         <translation>--subjects なしの場合: 難しいコホートを生成します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="68"/>
+        <location filename="../app/cli/scan_command.cpp" line="67"/>
+        <source>Run on the steady clock with the pipeline&apos;s threads (one subject at a time), not as fast as the CPU allows.</source>
+        <translation>CPU の許す限り速くではなく、パイプラインのスレッドと定常クロックで実行します（一度に被験者 1 人）。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="69"/>
+        <source>Press Stop this many seconds after Start.</source>
+        <translation>開始からこの秒数後に停止を押します。</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="69"/>
+        <source>s</source>
+        <translation>秒</translation>
+    </message>
+    <message>
+        <location filename="../app/cli/scan_command.cpp" line="71"/>
         <source>Seed of the drawn cohort, or a new speckle seed for every subject.</source>
         <translation>生成するコホートのシード、または各被験者の新しいスペックルのシード。</translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="68"/>
+        <location filename="../app/cli/scan_command.cpp" line="71"/>
         <source>S</source>
         <translation>S</translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="70"/>
+        <location filename="../app/cli/scan_command.cpp" line="73"/>
         <source>Write each subject&apos;s transitions and frame results to DIR.</source>
         <translation>各被験者の状態遷移とフレーム結果を DIR に書き出します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="70"/>
+        <location filename="../app/cli/scan_command.cpp" line="73"/>
         <source>dir</source>
         <translation>ディレクトリ</translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="71"/>
+        <location filename="../app/cli/scan_command.cpp" line="74"/>
         <source>Run every N-th subject starting at K (0-based).</source>
         <translation>K 番目（0 始まり）から N 人おきに被験者を実行します。</translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="71"/>
+        <location filename="../app/cli/scan_command.cpp" line="74"/>
         <source>K/N</source>
         <translation>K/N</translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="74"/>
+        <location filename="../app/cli/scan_command.cpp" line="77"/>
         <source>Subjects run at once (headless; default: the CPU&apos;s threads).</source>
         <translation>同時に実行する被験者数（ヘッドレス; 既定: CPU のスレッド数）。</translation>
     </message>
     <message>
-        <location filename="../app/cli/scan_command.cpp" line="74"/>
+        <location filename="../app/cli/scan_command.cpp" line="77"/>
         <source>n</source>
         <translation>n</translation>
     </message>

@@ -65,6 +65,10 @@ public:
                           tr("N"), QStringLiteral("10")});
         parser.addOption({"hard", tr("Without --subjects: draw a hard cohort.")});
         parser.addOption(
+            {"realtime", tr("Run on the steady clock with the pipeline's threads (one subject at a "
+                            "time), not as fast as the CPU allows.")});
+        parser.addOption({"stop-after", tr("Press Stop this many seconds after Start."), tr("s")});
+        parser.addOption(
             {"seed", tr("Seed of the drawn cohort, or a new speckle seed for every subject."), tr("S")});
         parser.addOption(
             {"record", tr("Write each subject's transitions and frame results to DIR."), tr("dir")});
@@ -112,6 +116,18 @@ public:
         }
         runtime::ScanOptions options;
         options.recordDir = parser.value("record").toStdString();
+        options.realtime = parser.isSet("realtime");
+        if (parser.isSet("stop-after")) {
+            bool ok = false;
+            options.stopAfterS = parser.value("stop-after").toDouble(&ok);
+            if (!ok || options.stopAfterS < 0.0 || options.stopAfterS > 3600.0) {
+                throw UsageError("--stop-after: '" + parser.value("stop-after").toStdString() +
+                                 "' is not in [0, 3600] seconds");
+            }
+        }
+        if (options.realtime && !options.recordDir.empty()) {
+            throw UsageError("--record is headless only: the record reads the control thread's state");
+        }
         const int jobs = parser.isSet("jobs")
                              ? parseBounded(parser, "jobs", 1, 64)
                              : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));

@@ -158,6 +158,29 @@ private slots:
         }
     }
 
+    void realTimeRunsTheSameStagesOnThreads() {
+        // On the steady clock with the control loop and the analysis on their own threads: started, on the
+        // skin, then the operator's Stop after 4 s: a retract, with the real latency measured. On a loaded
+        // 2-core machine the control thread can miss its 20 ms command-gap watchdog, and the limiter's
+        // refusal then retracts the probe as a fault; either way the run must end lifted off, never carry on.
+        runtime::ScanOptions options;
+        options.realtime = true;
+        options.stopAfterS = 4.0;
+        const runtime::ScanReport r = runtime::runScan(typicalSubject(), withRobot("canopen-sim"), options);
+        qInfo("real time: %s (%s), latency p50 %.1f ms, p99 %.1f ms, %llu limiter rejections",
+              r.outcome.c_str(), r.reason.c_str(), r.latency.quantileMs(0.5), r.latency.quantileMs(0.99),
+              static_cast<unsigned long long>(r.limiterRejections));
+        QVERIFY(r.outcome == "stopped" || r.outcome == "faulted");
+        const auto states = visited(r);
+        QVERIFY2(states.size() >= 3 && states[0] == "contact" &&
+                     std::find(states.begin(), states.end(), "retracting") != states.end(),
+                 qPrintable(QString::fromStdString(r.toJson()["states"].dump())));
+        QVERIFY(r.wallTimeS < 15.0);
+        QVERIFY(r.latency.count() > 20);
+        // Render, analyse and wait for the next 5 ms cycle: well under a frame period.
+        QVERIFY2(r.latency.quantileMs(0.5) < 50.0, qPrintable(QString::number(r.latency.quantileMs(0.5))));
+    }
+
     void aDefaultCohortStaysInsideTheLimits() {
         // Every run of a small default cohort: no command the limiter had to reject, the contact force under
         // its limit. The success rate is reported (the target is 95% on 30 subjects; see

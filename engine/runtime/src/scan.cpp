@@ -46,13 +46,7 @@ std::unique_ptr<devices::RobotDrives> simulatedDrives(const config::Config& conf
 
 // Everything a run measures while it goes.
 struct Tally {
-    double maxForceN = 0.0;
-    double maxIndentationMm = 0.0;
     std::deque<int> scores;  // of the newest frames showing the vessel
-    void observe(const sim::ProbeContact& c) {
-        maxForceN = std::max(maxForceN, c.forceN);
-        maxIndentationMm = std::max(maxIndentationMm, c.indentationMm);
-    }
     void score(const sequence::ImageFeedback& f) {
         if (f.ok && f.vessel) {
             scores.push_back(f.intimaScore);
@@ -145,8 +139,8 @@ void judge(ScanReport& r, ScanRig& rig, const sim::Subject& subject, const Tally
         r.timeToHoldS = *seq.firstHoldS() - startS;
     }
     r.ijvRejections = seq.ijvRejections();
-    r.maxForceN = tally.maxForceN;
-    r.maxIndentationMm = tally.maxIndentationMm;
+    r.maxForceN = rig.patient().maxForceN();
+    r.maxIndentationMm = rig.patient().maxIndentationMm();
     r.limiterRejections = rig.loop().stats().limiterRejections;
     r.corruptFrames = rig.analysis().corruptFrames();
     r.latency = rig.pilot().latency();
@@ -191,7 +185,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
                        const ScanOptions& options) {
     const auto wallStart = std::chrono::steady_clock::now();
     VirtualClock clock;
-    ScanRig rig(subject, config, options, clock);
+    ScanRig rig(subject, config, options, clock, false);
     Recorder record(options.recordDir, subject.id);
     const double periodS = controlSettingsFromConfig(config).periodS;
     const double budgetS = rig.pilot().sequence().params().timeBudgetS;
@@ -203,7 +197,6 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
     const auto step = [&] {
         clock.t = deadline;
         deadline = rig.loop().runCycle(deadline, clock.t);
-        tally.observe(rig.patient().contact());
     };
     rig.drives().enable(clock.t);
     while (clock.t < kEnableWithinS &&
@@ -225,6 +218,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
     const double limitS = startS + std::max(budgetS, lastEventS(subject) + 30.0) + options.extraTimeS;
     const double settledAfterS = startS + lastEventS(subject);
     double holdingSinceS = -1.0;
+    bool stopPressed = false;
     while (clock.t < limitS) {
         const double t = deadline;
         if (t + 1e-9 >= nextFrameS) {
@@ -249,6 +243,10 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
         if (options.onCycle) {
             options.onCycle(rig, clock.t);
         }
+        if (options.stopAfterS >= 0.0 && !stopPressed && clock.t - startS >= options.stopAfterS) {
+            stopPressed = true;
+            rig.pilot().command(OperatorCommand::Stop);
+        }
         record.transitions(rig.pilot().sequence().transitions());
         const sequence::State state = rig.pilot().sequence().state();
         if (finished(state)) {
@@ -269,10 +267,70 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
     return report;
 }
 
+// The same stages on the steady clock: the control loop on its own thread at the configured rate, acquisition
+// and analysis on a worker paced by the frame rate (as a frame grabber paces it), the operator's thread (this
+// one) waiting on the sequence's published state.
+ScanReport runRealtime(const sim::Subject& subject, const config::Config& config,
+                       const ScanOptions& options) {
+    const auto wallStart = std::chrono::steady_clock::now();
+    SteadyClock clock;
+    ScanRig rig(subject, config, options, clock, true);
+    ScanReport report;
+    report.subject = subject.id;
+    Tally tally;
+    const double budgetS = rig.pilot().sequence().params().timeBudgetS;
+    const double startS = clock.nowS();
+    rig.drives().enable(startS);                  // before the control thread owns the drives
+    rig.pilot().command(OperatorCommand::Start);  // taken once the drives follow
+    rig.loop().start();
+    std::jthread acquisition([&](const std::stop_token& stop) {
+        const double frameS = 1.0 / options.fps;
+        bool stopPressed = false;
+        for (double next = clock.nowS(); !stop.stop_requested(); next += frameS) {
+            clock.sleepUntil(next);
+            if (auto frame = rig.acquire()) {
+                const auto feedback = rig.analysis().process(*frame, rig.source().spacingMm(), clock.nowS(),
+                                                             rig.pilot().scanEpoch());
+                // Thread-bridging: the analysis worker publishes, the control thread takes the newest.
+                rig.pilot().results().publish(feedback);
+                tally.score(feedback);
+            }
+            if (options.stopAfterS >= 0.0 && !stopPressed && clock.nowS() - startS >= options.stopAfterS) {
+                stopPressed = true;  // this thread is now the only one commanding
+                rig.pilot().command(OperatorCommand::Stop);
+            }
+        }
+    });
+    // Wait on the sequence's state (std::atomic::wait, woken by the control thread at each transition); once
+    // holding, confirm the hold for holdConfirmS after the subject's last motion event.
+    const std::atomic<int>& state = rig.pilot().publishedState();
+    const double settledS = startS + lastEventS(subject) + options.holdConfirmS;
+    for (int seen = state.load(std::memory_order_acquire);; seen = state.load(std::memory_order_acquire)) {
+        const auto s = static_cast<sequence::State>(seen);
+        if (finished(s)) {
+            break;
+        }
+        if (s == sequence::State::Holding) {
+            std::this_thread::sleep_for(std::chrono::duration<double>(options.holdConfirmS));
+            if (state.load(std::memory_order_acquire) == seen && clock.nowS() >= settledS) {
+                break;
+            }
+            continue;
+        }
+        state.wait(seen, std::memory_order_acquire);
+    }
+    acquisition.request_stop();
+    acquisition.join();
+    rig.loop().stop();
+    judge(report, rig, subject, tally, startS, clock.nowS(), budgetS);
+    report.wallTimeS = std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
+    return report;
+}
+
 }  // namespace
 
 ScanRig::ScanRig(const sim::Subject& subject, const config::Config& config, const ScanOptions& options,
-                 Clock& clock) {
+                 Clock& clock, bool realtime) {
     const motion::Geometry geometry = motion::geometryFromConfig(config);
     patient_ = std::make_shared<sim::VirtualPatient>(subject, geometry);
     robot_ = std::make_unique<sim::CoupledRobot>(simulatedDrives(config, patient_->startJoints()), patient_);
@@ -282,7 +340,7 @@ ScanRig::ScanRig(const sim::Subject& subject, const config::Config& config, cons
     limiter_ = std::make_unique<motion::SafetyLimiter>(motion::Kinematics(geometry), limits_);
     pilot_ = std::make_unique<SequencePilot>(sequence::sequenceParamsFromConfig(config));
     ControlSettings control = controlSettingsFromConfig(config);
-    control.realtimePriority = false;  // the headless runner steps the loop itself
+    control.realtimePriority = control.realtimePriority && realtime;  // headless, the runner steps the loop
     loop_ = std::make_unique<ControlLoop>(*robot_, *limiter_, clock, control);
     loop_->setPilot(pilot_.get());
     analysis_ = std::make_unique<AnalysisStage>();
@@ -304,7 +362,7 @@ std::optional<devices::ReadResult> ScanRig::acquire() {
 }
 
 ScanReport runScan(const sim::Subject& subject, const config::Config& config, const ScanOptions& options) {
-    return runHeadless(subject, config, options);
+    return options.realtime ? runRealtime(subject, config, options) : runHeadless(subject, config, options);
 }
 
 std::vector<ScanReport> runScans(const std::vector<sim::Subject>& subjects, const config::Config& config,

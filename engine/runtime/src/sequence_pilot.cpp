@@ -36,10 +36,11 @@ void LatencyStats::merge(const LatencyStats& other) noexcept {
 SequencePilot::SequencePilot(sequence::SequenceParams params) : sequence_(params) {}
 
 PilotCommand SequencePilot::cycle(const CycleView& view) {
+    const bool ready = view.robot.state == devices::RobotState::Enabled && view.limiter.initialised();
     if (auto request = commands_.take()) {
         switch (request->command) {
             case OperatorCommand::Start:
-                sequence_.start(view.tS);
+                startRequestedS_ = view.tS;  // taken once the drives follow (they may still be enabling)
                 break;
             case OperatorCommand::Stop:
                 sequence_.stop(view.tS);
@@ -52,10 +53,14 @@ PilotCommand SequencePilot::cycle(const CycleView& view) {
                 break;
         }
     }
+    if (startRequestedS_ && (ready || view.tS - *startRequestedS_ > kStartWaitS)) {
+        startRequestedS_.reset();
+        sequence_.start(view.tS);
+    }
     sequence::SequenceInput in;
     in.tS = view.tS;
     in.setpoint = view.limiter.setpoint();
-    in.robotReady = view.robot.state == devices::RobotState::Enabled && view.limiter.initialised();
+    in.robotReady = ready;
     in.robotFaulted = view.robot.state == devices::RobotState::Fault ||
                       view.robot.state == devices::RobotState::BusOff ||
                       view.robot.state == devices::RobotState::QuickStopped;

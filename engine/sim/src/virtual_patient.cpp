@@ -89,6 +89,8 @@ const ProbeContact& VirtualPatient::update(const devices::JointArray& joints, do
     lastS_ = tS;
     const TissueContact::State& tissue = tissue_.update(contact_.indentationMm, tangential, dt);
     contact_.forceN = tissue.normalForceN;
+    maxForceN_ = std::max(maxForceN_, contact_.forceN);
+    maxIndentationMm_ = std::max(maxIndentationMm_, contact_.indentationMm);
 
     // While the skin sticks to the probe it drags the tissue under it along: the image sees the probe
     // displaced over the tissue by less than the probe moved (the seed paper's positional hysteresis).

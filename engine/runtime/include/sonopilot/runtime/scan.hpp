@@ -36,12 +36,15 @@ namespace sonopilot::runtime {
 class ScanRig;
 
 struct ScanOptions {
+    bool realtime = false;
     double fps = 20.0;               ///< the B-mode frame rate (the seed paper's scanner: about 20)
     double holdConfirmS = 3.0;       ///< held this long (after the last motion event) ends the run
     double analysisLatencyS = 0.02;  ///< headless: acquisition and analysis time charged to each frame
     double extraTimeS = 30.0;        ///< beyond the budget and the last event, before the run is cut
     std::string recordDir;           ///< where to write <subject>.jsonl (transitions, frames); empty: none
+    double stopAfterS = -1.0;  ///< press Stop this long after Start (a demonstration, a test); < 0: never
     /// Headless only: called after every control cycle, for fault injection and operator presses in tests.
+    /// (Real time, `recordDir` is not written either: the record reads the control thread's state.)
     std::function<void(ScanRig&, double tS)> onCycle;
 };
 
@@ -73,8 +76,9 @@ struct ScanReport {
 /// the control loop, the pilot and the analysis. Tests reach into it to inject faults.
 class ScanRig {
 public:
+    /// `realtime`: the control loop will run on its own thread (and may take real-time priority).
     ScanRig(const sim::Subject& subject, const config::Config& config, const ScanOptions& options,
-            Clock& clock);
+            Clock& clock, bool realtime);
     ~ScanRig();
     ScanRig(const ScanRig&) = delete;
     ScanRig& operator=(const ScanRig&) = delete;

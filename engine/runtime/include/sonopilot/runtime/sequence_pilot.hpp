@@ -46,6 +46,10 @@ public:
 
     [[nodiscard]] PilotCommand cycle(const CycleView& view) override;
 
+    /// How long a Start waits for the drives to be enabled and followed before the sequence is started anyway
+    /// (and refuses, as it does on a robot that is not ready).
+    static constexpr double kStartWaitS = 2.0;
+
     // The control thread's own view: read on it, or after the loop stopped.
     [[nodiscard]] const sequence::ProbeSequence& sequence() const noexcept { return sequence_; }
     [[nodiscard]] const LatencyStats& latency() const noexcept { return latency_; }
@@ -65,6 +69,7 @@ private:
     std::atomic<std::uint32_t> epoch_{0};
     std::atomic<int> state_{0};
     std::optional<sequence::ImageFeedback> newest_;
+    std::optional<double> startRequestedS_;  ///< a Start waiting for the robot
     LatencyStats latency_;
 };
 

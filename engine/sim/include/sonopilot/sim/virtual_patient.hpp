@@ -67,6 +67,9 @@ public:
     /// cannot be solved leave the last contact.
     const ProbeContact& update(const devices::JointArray& joints, double tS);
     [[nodiscard]] const ProbeContact& contact() const noexcept { return contact_; }
+    /// The largest contact force and indentation so far (same thread as update, or after it stopped).
+    [[nodiscard]] double maxForceN() const noexcept { return maxForceN_; }
+    [[nodiscard]] double maxIndentationMm() const noexcept { return maxIndentationMm_; }
     /// The newest probe pose, for the ultrasound source's thread.
     [[nodiscard]] LatestValue<ProbePose>& poseFeed() noexcept { return poseFeed_; }
 
@@ -79,6 +82,8 @@ private:
     TissueContact tissue_;
     ProbeContact contact_;
     double lastS_ = -1.0;
+    double maxForceN_ = 0.0;
+    double maxIndentationMm_ = 0.0;
     LatestValue<ProbePose> poseFeed_;
 };
 
