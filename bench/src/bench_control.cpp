@@ -36,9 +36,9 @@ std::vector<Figure> runControl(const Options& options) {
     const auto& j = loop.jitter();
     const auto stats = loop.stats();
     return {
-        {"p50_us", j.quantileUs(0.5)},
-        {"p99_us", j.quantileUs(0.99)},
-        {"max_us", j.maxUs()},
+        {"p50_us", j.quantile(0.5)},
+        {"p99_us", j.quantile(0.99)},
+        {"max_us", j.max()},
         {"missed", static_cast<double>(stats.missed)},
         {"cycles", static_cast<double>(stats.cycles)},
         {"limiter_rejections", static_cast<double>(stats.limiterRejections)},

@@ -34,8 +34,8 @@ std::vector<Figure> runScan(const Options& /*fixed workload*/) {
         {"wall_s", wall},
         {"success_rate", summary["rate"].get<double>()},
         {"median_sim_time_s", summary["median_sim_time_s"].get<double>()},
-        {"latency_p50_ms", latency.quantileMs(0.5)},
-        {"latency_p99_ms", latency.quantileMs(0.99)},
+        {"latency_p50_ms", latency.quantile(0.5)},
+        {"latency_p99_ms", latency.quantile(0.99)},
         {"jobs", static_cast<double>(jobs)},
     };
 }

@@ -78,8 +78,8 @@ private slots:
                  qPrintable(QString::fromStdString(r.toJson()["states"].dump())));
         QVERIFY(r.latency.count() > 100);
         // The modelled 20 ms of acquisition and analysis, plus at most a control cycle (0.1 ms bins).
-        QVERIFY2(r.latency.quantileMs(0.5) >= 19.9 && r.latency.quantileMs(0.99) < 26.0,
-                 qPrintable(QString::number(r.latency.quantileMs(0.5))));
+        QVERIFY2(r.latency.quantile(0.5) >= 19.9 && r.latency.quantile(0.99) < 26.0,
+                 qPrintable(QString::number(r.latency.quantile(0.5))));
     }
 
     void faultsMidScanEndSafely_data() {
@@ -168,7 +168,7 @@ private slots:
         options.stopAfterS = 4.0;
         const runtime::ScanReport r = runtime::runScan(typicalSubject(), withRobot("canopen-sim"), options);
         qInfo("real time: %s (%s), latency p50 %.1f ms, p99 %.1f ms, %llu limiter rejections",
-              r.outcome.c_str(), r.reason.c_str(), r.latency.quantileMs(0.5), r.latency.quantileMs(0.99),
+              r.outcome.c_str(), r.reason.c_str(), r.latency.quantile(0.5), r.latency.quantile(0.99),
               static_cast<unsigned long long>(r.limiterRejections));
         QVERIFY(r.outcome == "stopped" || r.outcome == "faulted");
         const auto states = visited(r);
@@ -178,7 +178,7 @@ private slots:
         QVERIFY(r.wallTimeS < 15.0);
         QVERIFY(r.latency.count() > 20);
         // Render, analyse and wait for the next 5 ms cycle: well under a frame period.
-        QVERIFY2(r.latency.quantileMs(0.5) < 50.0, qPrintable(QString::number(r.latency.quantileMs(0.5))));
+        QVERIFY2(r.latency.quantile(0.5) < 50.0, qPrintable(QString::number(r.latency.quantile(0.5))));
     }
 
     void aDefaultCohortStaysInsideTheLimits() {

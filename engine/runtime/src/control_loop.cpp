@@ -48,29 +48,6 @@ ControlSettings controlSettingsFromConfig(const config::Config& c) {
     return s;
 }
 
-void JitterStats::add(double latenessS) noexcept {
-    const double us = std::max(0.0, latenessS * 1e6);
-    const auto bin = static_cast<std::size_t>(std::min(us / kBinUs, static_cast<double>(kBins)));
-    ++bins_[bin];
-    ++count_;
-    maxUs_ = std::max(maxUs_, us);
-}
-
-double JitterStats::quantileUs(double q) const noexcept {
-    if (count_ == 0) {
-        return 0.0;
-    }
-    const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_)));
-    std::uint64_t seen = 0;
-    for (std::size_t i = 0; i < bins_.size(); ++i) {
-        seen += bins_[i];
-        if (seen >= std::max<std::uint64_t>(rank, 1)) {
-            return std::min((static_cast<double>(i) + 0.5) * kBinUs, maxUs_);
-        }
-    }
-    return maxUs_;
-}
-
 ControlLoop::ControlLoop(devices::RobotDrives& robot, motion::SafetyLimiter& limiter, Clock& clock,
                          ControlSettings settings)
     : robot_(robot), limiter_(limiter), clock_(clock), settings_(settings) {}

@@ -408,8 +408,8 @@ nlohmann::json ScanReport::toJson() const {
             {"max_indentation_mm", r2(maxIndentationMm)},
             {"limiter_rejections", limiterRejections},
             {"corrupt_frames", corruptFrames},
-            {"latency_p50_ms", r2(latency.quantileMs(0.5))},
-            {"latency_p99_ms", r2(latency.quantileMs(0.99))}};
+            {"latency_p50_ms", r2(latency.quantile(0.5))},
+            {"latency_p99_ms", r2(latency.quantile(0.99))}};
 }
 
 nlohmann::json summarise(const std::vector<nlohmann::json>& reports) {

@@ -5,34 +5,6 @@
 
 namespace sonopilot::runtime {
 
-void LatencyStats::add(double seconds) noexcept {
-    const double bin = std::clamp(seconds * 1000.0 / kBinMs, 0.0, static_cast<double>(kBins));
-    ++bins_[static_cast<std::size_t>(bin)];
-    ++count_;
-}
-
-double LatencyStats::quantileMs(double q) const noexcept {
-    if (count_ == 0) {
-        return 0.0;
-    }
-    const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_)));
-    std::uint64_t seen = 0;
-    for (std::size_t i = 0; i < bins_.size(); ++i) {
-        seen += bins_[i];
-        if (seen >= std::max<std::uint64_t>(1, rank)) {
-            return (static_cast<double>(i) + 0.5) * kBinMs;
-        }
-    }
-    return kBins * kBinMs;
-}
-
-void LatencyStats::merge(const LatencyStats& other) noexcept {
-    for (std::size_t i = 0; i < bins_.size(); ++i) {
-        bins_[i] += other.bins_[i];
-    }
-    count_ += other.count_;
-}
-
 SequencePilot::SequencePilot(sequence::SequenceParams params) : sequence_(params) {}
 
 PilotCommand SequencePilot::cycle(const CycleView& view) {

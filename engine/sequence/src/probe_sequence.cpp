@@ -79,13 +79,14 @@ void ProbeSequence::enter(State next, double tS, const char* format, ...) {
     travelMm_ = 0.0;
 }
 
-void ProbeSequence::fail(double tS, bool retract, const char* why) {
-    if (retract) {
-        afterRetract_ = State::Faulted;
-        enter(State::Retracting, tS, "%s; retracting", why);
-    } else {
-        enter(State::Faulted, tS, "%s", why);
-    }
+void ProbeSequence::retractFor(double tS, const char* format, ...) {
+    std::array<char, sizeof(Transition::reason) - 16> why{};
+    va_list args;
+    va_start(args, format);
+    std::vsnprintf(why.data(), why.size(), format, args);
+    va_end(args);
+    afterRetract_ = State::Faulted;
+    enter(State::Retracting, tS, "%s; retracting", why.data());
 }
 
 void ProbeSequence::start(double tS) {
@@ -95,7 +96,6 @@ void ProbeSequence::start(double tS) {
     startS_ = tS;
     lastS_ = tS;
     lastUsableS_ = tS;
-    stopRequested_ = false;
     skin_.reset();
     path_.clear();
     tiltRad_ = 0.0;
@@ -106,10 +106,8 @@ void ProbeSequence::start(double tS) {
     firstHoldS_.reset();
     newest_.reset();
     transitions_.clear();
-    state_ = State::Idle;
-    phase_ = Phase::None;
-    // The pose comes from the first cycle's setpoint (the robot's), before any move.
-    phase_ = Phase::None;
+    // The state stays; the next cycle takes the robot's setpoint as the first pose and starts
+    // (startPending_).
     pausedFrom_ = State::Idle;
     yawIndex_ = 0;
     yawRad_ = 0.0;
@@ -122,7 +120,6 @@ void ProbeSequence::stop(double tS) {
         state_ == State::Retracting) {
         return;
     }
-    stopRequested_ = true;
     afterRetract_ = State::Stopped;
     enter(State::Retracting, tS, "operator pressed Stop");
 }
@@ -220,21 +217,18 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
     }
     if (in.limiterRejections > rejectionsAtStart_ && state_ != State::Retracting && state_ != State::Manual) {
         rejectionsAtStart_ = in.limiterRejections;
-        fail(in.tS, true, "the safety limiter rejected a command");
+        retractFor(in.tS, "the safety limiter rejected a command");
     }
     if (state_ != State::Manual && state_ != State::Paused && in.tS - lastUsableS_ > params_.streamTimeoutS) {
         if (state_ == State::Retracting) {
             lastUsableS_ = in.tS;  // retracting needs no image
         } else {
-            char why[96];
-            std::snprintf(why, sizeof why, "no usable B-mode frame for %.2f s (stream lost or corrupt)",
-                          in.tS - lastUsableS_);
-            fail(in.tS, true, why);
+            retractFor(in.tS, "no usable B-mode frame for %.2f s (stream lost or corrupt)",
+                       in.tS - lastUsableS_);
         }
     }
     // The joystick takes over at once; handing back resumes at the step that fits the image.
     if (in.manual && state_ != State::Manual) {
-        pausedFrom_ = state_;
         enter(State::Manual, in.tS, "joystick took over in %s", stateName(state_));
     }
     if (state_ == State::Manual) {
@@ -247,13 +241,9 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
     // Timeouts.
     const bool timed = state_ != State::Holding && state_ != State::Paused && state_ != State::Retracting;
     if (timed && in.tS - stateS_ > params_.stateTimeoutS) {
-        char why[96];
-        std::snprintf(why, sizeof why, "%s timed out after %.0f s", stateName(state_), params_.stateTimeoutS);
-        fail(in.tS, true, why);
+        retractFor(in.tS, "%s timed out after %.0f s", stateName(state_), params_.stateTimeoutS);
     } else if (timed && !firstHoldS_ && in.tS - startS_ > params_.timeBudgetS) {
-        char why[96];
-        std::snprintf(why, sizeof why, "no hold within the %.0f s time budget", params_.timeBudgetS);
-        fail(in.tS, true, why);
+        retractFor(in.tS, "no hold within the %.0f s time budget", params_.timeBudgetS);
     }
 
     switch (state_) {

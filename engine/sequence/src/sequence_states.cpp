@@ -100,9 +100,7 @@ void ProbeSequence::runContact(const SequenceInput& in, SequenceOutput& out) {
             setPhase(Phase::Press);
             contactTravelMm_ = travelled;
         } else if (travelMm_ > params_.maxContactTravelMm) {
-            char why[96];
-            std::snprintf(why, sizeof why, "no skin contact within %.0f mm", params_.maxContactTravelMm);
-            fail(in.tS, true, why);
+            retractFor(in.tS, "no skin contact within %.0f mm", params_.maxContactTravelMm);
         }
         return;
     }
@@ -146,7 +144,7 @@ void ProbeSequence::runSurfacePath(const SequenceInput& in, SequenceOutput& out)
                 setPhase(Phase::Rotate);
                 surfaceGoal_ = rotated(cmd_, Eigen::Vector3d::UnitX(), surfaceTurnRad_);
             } else if (travelMm_ > params_.surfaceUpMm + params_.maxContactTravelMm) {
-                fail(in.tS, true, "lost the skin along the surface path");
+                retractFor(in.tS, "lost the skin along the surface path");
             }
             break;
         }
@@ -175,9 +173,7 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle) {
         scanDirection_ = -scanDirection_;  // scan back along the path at the new angle
     }
     if (++anglesTried_ > params_.maxSearchAngles) {
-        char why[96];
-        std::snprintf(why, sizeof why, "no clear CCA section at %d search angles", params_.maxSearchAngles);
-        fail(tS, true, why);
+        retractFor(tS, "no clear CCA section at %d search angles", params_.maxSearchAngles);
         return;
     }
     yawRad_ = yawFor(yawIndex_, params_.yawStepDeg);
@@ -290,10 +286,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                         exclusions_[static_cast<std::size_t>(exclusionCount_++)] = pathS_;
                     }
                     if (ijvRejections_ >= params_.maxIjvAttempts) {
-                        char why[96];
-                        std::snprintf(why, sizeof why, "%d compressible vessels (IJV) and no CCA",
-                                      ijvRejections_);
-                        fail(in.tS, true, why);
+                        retractFor(in.tS, "%d compressible vessels (IJV) and no CCA", ijvRejections_);
                         return;
                     }
                     ++scanEpoch_;

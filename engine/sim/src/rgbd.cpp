@@ -349,8 +349,7 @@ devices::RgbdReadResult SimRgbdSource::next() {
 }
 
 devices::CameraIntrinsics SimRgbdSource::intrinsics() const {
-    const CameraSpec& c = scene_.camera();
-    return {.width = c.width, .height = c.height, .fx = c.fx, .fy = c.fy, .cx = c.cx, .cy = c.cy};
+    return scene_.camera();
 }
 
 void writeTum(RgbdScene& scene, int frames, double fps, const std::string& dir) {

@@ -66,8 +66,12 @@ const ProbeContact& VirtualPatient::update(const devices::JointArray& joints, do
     contact_.probe.patientFromProbe = baseFromPatient_.inverse() * fk.probe;
     contact_.tS = tS;
 
-    // The face's depth below the moving skin, sampled along the array.
-    const Anatomy skin = anatomyAt(subject_, tS, 0.0);
+    // The face's depth below the moving skin, sampled along the array. The skin is the neck's cylinder moved
+    // by breathing and motion events; the vessels are not needed, so their quadrics are not built every
+    // cycle.
+    Anatomy skin;
+    skin.neckRadiusMm = subject_.neckRadiusMm;
+    skin.neckAxisPoint = neckMotionAt(subject_, tS) * Eigen::Vector3d(0.0, 0.0, -subject_.neckRadiusMm);
     const Eigen::Isometry3d& p = contact_.probe.patientFromProbe;
     const double aperture = ProbeSpec{}.apertureMm;
     double depthSum = 0.0;

@@ -21,6 +21,7 @@
 #include "sonopilot/devices/joystick.hpp"
 #include "sonopilot/devices/robot.hpp"
 #include "sonopilot/motion/safety_limiter.hpp"
+#include "sonopilot/runtime/duration_histogram.hpp"
 
 namespace sonopilot::config {
 class Config;
@@ -76,22 +77,6 @@ public:
     Pilot& operator=(Pilot&&) = delete;
     virtual ~Pilot() = default;
     [[nodiscard]] virtual PilotCommand cycle(const CycleView& view) = 0;
-};
-
-/// Wake-up lateness, in a fixed histogram (10 us bins up to 20 ms), so that recording allocates nothing.
-class JitterStats {
-public:
-    void add(double latenessS) noexcept;
-    [[nodiscard]] double quantileUs(double q) const noexcept;
-    [[nodiscard]] double maxUs() const noexcept { return maxUs_; }
-    [[nodiscard]] std::uint64_t count() const noexcept { return count_; }
-
-private:
-    static constexpr int kBins = 2000;
-    static constexpr double kBinUs = 10.0;
-    std::array<std::uint32_t, kBins + 1> bins_{};
-    std::uint64_t count_ = 0;
-    double maxUs_ = 0.0;
 };
 
 struct ControlStats {

@@ -10,26 +10,12 @@
 
 #include "sonopilot/core/latest.hpp"
 #include "sonopilot/runtime/control_loop.hpp"
+#include "sonopilot/runtime/duration_histogram.hpp"
 #include "sonopilot/sequence/probe_sequence.hpp"
 
 namespace sonopilot::runtime {
 
 enum class OperatorCommand : std::uint8_t { Start, Stop, Pause, Resume };
-
-/// Latencies in a fixed histogram (0.1 ms bins up to 2 s), so recording allocates nothing.
-class LatencyStats {
-public:
-    void add(double seconds) noexcept;
-    [[nodiscard]] double quantileMs(double q) const noexcept;
-    [[nodiscard]] std::uint64_t count() const noexcept { return count_; }
-    void merge(const LatencyStats& other) noexcept;
-
-private:
-    static constexpr int kBins = 20000;
-    static constexpr double kBinMs = 0.1;
-    std::array<std::uint32_t, kBins + 1> bins_{};
-    std::uint64_t count_ = 0;
-};
 
 class SequencePilot final : public Pilot {
 public:

@@ -106,7 +106,9 @@ private:
     enum class Axis { Y, Z };
 
     void enter(State next, double tS, const char* format, ...) __attribute__((format(printf, 4, 5)));
-    void fail(double tS, bool retract, const char* why);
+    /// A fault the robot can still act on: a controlled retract, then faulted. The reason is
+    /// printf-formatted.
+    void retractFor(double tS, const char* format, ...) __attribute__((format(printf, 3, 4)));
     void onContactFound(double tS, SequenceOutput& out);
     bool moveToward(const Eigen::Isometry3d& goal, double mmPerS, double radPerS);
     void beginCcaSearch(double tS, bool nextAngle);
@@ -148,7 +150,6 @@ private:
     double tiltRad_ = 0.0;
     double reliefMm_ = 0.0;  ///< the force guard's back-off along the beam  ///< partial-contact correction
                              ///< about probe y, on top of path poses
-    bool stopRequested_ = false;
     bool startPending_ = false;
     Phase pausedPhase_ = Phase::None;
     double pausedStateS_ = 0.0;

@@ -19,13 +19,9 @@
 
 namespace sonopilot::sim {
 
-struct CameraSpec {
-    int width = 640;
-    int height = 480;
-    double fx = 615.0;  ///< RealSense D435-like colour intrinsics at 640x480
-    double fy = 615.0;
-    double cx = 320.0;
-    double cy = 240.0;
+/// The simulated camera: RealSense D435-like colour intrinsics at 640x480 (the defaults of
+/// devices::CameraIntrinsics), and its depth errors.
+struct CameraSpec : devices::CameraIntrinsics {
     double noiseAt1mMm = 1.2;    ///< depth noise sigma at 1 m; it grows with the square of the distance
     double holeFraction = 0.01;  ///< random dropouts (depth 0)
     double maxDepthMm = 4000.0;
