@@ -98,7 +98,10 @@ private slots:
             state = state * 6364136223846793005ULL + 1442695040888963407ULL;
             const double u = static_cast<double>(state >> 11U) / 9007199254740992.0 - 0.5;  // [-0.5, 0.5)
             const double y = p - axisMm;
-            profile.add(p, 2.0 * std::sqrt(kRadius * kRadius - y * y) + 2.0 * noiseMm * u, 400);
+            profile.add({.pos = p,
+                         .diameterMm = 2.0 * std::sqrt(kRadius * kRadius - y * y) + 2.0 * noiseMm * u,
+                         .depthMm = 14.0,
+                         .score = 400});
         }
         const auto peak = profile.peak(0.0);
         QVERIFY(peak.has_value());
@@ -116,7 +119,8 @@ private slots:
             } else if (p > 1.2) {
                 d = 2.0 * std::sqrt(std::max(0.0, 5.0 * 5.0 - (p - 3.5) * (p - 3.5)));
             }
-            profile.add(p, d, p < 0.0 ? 800 : 300);
+            profile.add(
+                {.pos = p, .diameterMm = d, .depthMm = p < 1.2 ? 14.0 : 10.0, .score = p < 0.0 ? 800 : 300});
         }
         const auto artery = profile.peak(0.0);
         QVERIFY(artery && std::abs(*artery + 1.0) < 0.05);
@@ -124,6 +128,80 @@ private slots:
         QVERIFY(vein && *vein > 2.0);
         QCOMPARE(profile.bestScoreNear(-1.0, 0.5), 800);
         QCOMPARE(LumenProfile{}.peak(0.0), std::optional<double>());
+    }
+
+    void lumenProfileSeparatesStackedVessels() {
+        // The artery (6 mm, 14 mm deep) for p < 1, then without a gap a vein of a like diameter 7 mm
+        // shallower: the depth's jump ends the artery's run.
+        LumenProfile profile;
+        for (double p = -3.0; p <= 4.0; p += 0.05) {
+            const bool artery = p < 1.0;
+            const double y = artery ? p + 1.0 : p - 3.0;
+            const double r = artery ? 3.0 : 3.2;
+            profile.add({.pos = p,
+                         .diameterMm = 2.0 * std::sqrt(std::max(0.25, r * r - y * y)),
+                         .depthMm = artery ? 14.0 : 7.0});
+        }
+        const auto artery = profile.peak(-1.0);
+        QVERIFY(artery && std::abs(*artery + 1.0) < 0.05);
+        const auto extent = profile.extent(-1.0);
+        QVERIFY(extent && extent->from <= -2.95 && extent->to < 1.0 && extent->to > 0.9);
+        QVERIFY(std::abs(extent->widestMm - 6.0) < 0.01);
+        const auto vein = profile.peak(3.0);
+        QVERIFY(vein && std::abs(*vein - 3.0) < 0.05);
+    }
+
+    void lumenProfileScorePeak() {
+        // The intima score peaks at -3 deg (in radians below) over noise; the diameter stays flat.
+        LumenProfile profile;
+        constexpr double kDeg = 3.14159265358979323846 / 180.0;
+        std::uint64_t state = 99;
+        for (double a = -6.0; a <= 6.0; a += 0.2) {
+            state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+            const double u = static_cast<double>(state >> 11U) / 9007199254740992.0 - 0.5;
+            const double score = 300.0 + 500.0 * std::exp(-0.5 * (a + 3.0) * (a + 3.0)) + 200.0 * u;
+            profile.add(
+                {.pos = a * kDeg, .diameterMm = 6.0, .depthMm = 14.0, .score = static_cast<int>(score)});
+        }
+        const auto peak = profile.scorePeak(0.0, 0.75 * kDeg, 0.0, 6.0 * kDeg);
+        QVERIFY(peak);
+        QVERIFY2(std::abs(peak->pos / kDeg + 3.0) < 0.5, qPrintable(QString::number(peak->pos / kDeg)));
+        QVERIFY(peak->mean > 1.5 * peak->typical);
+        QVERIFY(!LumenProfile{}.scorePeak(0.0, kDeg, 0.0, kDeg));
+        // Restricted to positions that leave the peak out: the best of them, on the peak's side.
+        const auto elsewhere = profile.scorePeak(0.0, 0.75 * kDeg, -1.0 * kDeg, 1.0 * kDeg);
+        QVERIFY(elsewhere);
+        QVERIFY2(elsewhere->pos <= -1.7 * kDeg && elsewhere->pos >= -2.05 * kDeg,
+                 qPrintable(QString::number(elsewhere->pos / kDeg)));
+    }
+
+    void lumenProfileAlignment_data() {
+        QTest::addColumn<double>("alignedDeg");
+        QTest::newRow("inside the turn") << 2.5;
+        QTest::newRow("at its centre") << 0.0;
+        QTest::newRow("beyond its range") << -9.0;
+    }
+    void lumenProfileAlignment() {
+        // The chord curvature of a tube seen at an angle, as measured (flattened by 0.75), with noise and a
+        // leaked contour every tenth frame; a turn of +-6 degrees.
+        QFETCH(double, alignedDeg);
+        constexpr double kDeg = 3.14159265358979323846 / 180.0;
+        LumenProfile profile;
+        std::uint64_t state = 7;
+        int i = 0;
+        for (double a = -6.0; a <= 6.0; a += 0.2, ++i) {
+            state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+            const double u = static_cast<double>(state >> 11U) / 9007199254740992.0 - 0.5;
+            const double t = (a - alignedDeg) * kDeg;
+            const double c = i % 10 == 3 ? 0.18 : -4.0 * 0.75 * std::sin(t) * std::sin(t) + 0.01 * u;
+            profile.add({.pos = a * kDeg, .diameterMm = 6.0, .depthMm = 14.0, .chordCurvature = c});
+        }
+        const auto aligned = profile.alignment(0.0, 12.0 * kDeg);
+        QVERIFY(aligned);
+        QVERIFY2(std::abs(*aligned / kDeg - alignedDeg) < 1.0, qPrintable(QString::number(*aligned / kDeg)));
+        LumenProfile unmeasured;
+        unmeasured.add({.pos = 0.0, .diameterMm = 6.0, .depthMm = 14.0});
+        QVERIFY(!unmeasured.alignment(0.0, kDeg));
     }
 
     void surfacePathPassesThroughItsPoints() {

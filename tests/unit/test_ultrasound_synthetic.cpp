@@ -119,6 +119,33 @@ private slots:
         QVERIFY(farLiErrorMm(a, frame.farLiY, spec.spacingMm) < 0.3);
     }
 
+    void followedVesselIsChosen_data() {
+        QTest::addColumn<double>("followMm");  // < 0: none
+        QTest::addColumn<bool>("expectIjv");
+        const SyntheticSpec spec;
+        const double ijvMm = spec.depthMm - spec.diameterMm / 2.0 - 4.0;
+        QTest::newRow("nothing followed: the artery") << -1.0 << false;
+        QTest::newRow("the IJV followed") << ijvMm + 0.8 << true;
+        QTest::newRow("the CCA followed") << spec.depthMm - 1.0 << false;
+        QTest::newRow("followed depth between them: the usual choice") << ijvMm + 3.5 << false;
+    }
+    void followedVesselIsChosen() {
+        QFETCH(double, followMm);
+        QFETCH(bool, expectIjv);
+        SyntheticSpec spec;
+        spec.ijvAbove = true;
+        const auto frame = makeFrame(spec);
+        BModeAnalyzer analyzer;
+        analyzer.setFollowDepth(followMm >= 0.0 ? std::optional<double>(followMm) : std::nullopt);
+        const auto& a = analyzer.analyze(frame.grey, spec.spacingMm);
+        QVERIFY(a.cca.cca);
+        const double chosenMm =
+            (static_cast<double>(a.cca.candidates.front().centre.y) - a.area.rect.y) * spec.spacingMm;
+        const double ijvMm = spec.depthMm - spec.diameterMm / 2.0 - 4.0;
+        const double expectedMm = expectIjv ? ijvMm : spec.depthMm;
+        QVERIFY2(std::abs(chosenMm - expectedMm) < 0.6, qPrintable(QString("chose %1 mm").arg(chosenMm)));
+    }
+
     void gainAndSpeckleDoNotChangeTheDetection_data() {
         QTest::addColumn<double>("gain");
         QTest::addColumn<double>("speckle");

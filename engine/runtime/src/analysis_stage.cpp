@@ -11,7 +11,9 @@ AnalysisStage::AnalysisStage(ultrasound::AnalysisParams params) : analyzer_(para
 
 sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
                                                std::optional<double> spacingMm, double analysedS,
-                                               std::uint32_t scanEpoch) {
+                                               const sequence::AnalysisCue& cue) {
+    const std::uint32_t scanEpoch = cue.scanEpoch;
+    analyzer_.setFollowDepth(cue.followDepthMm);
     if (scanEpoch != epoch_) {
         epoch_ = scanEpoch;
         tracker_.reset();

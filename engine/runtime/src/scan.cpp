@@ -79,7 +79,8 @@ public:
         }
     }
     // A frame's analysis, with the virtual patient's ground truth when the frame was taken.
-    void frame(const sequence::ImageFeedback& f, double planeOffsetMm, double indentationMm) {
+    void frame(const sequence::ImageFeedback& f, double planeOffsetMm, double planeAngleRad,
+               double indentationMm) {
         if (out_.is_open()) {
             out_ << nlohmann::json{{"frame", f.frameIndex},
                                    {"t", f.frameS},
@@ -88,8 +89,11 @@ public:
                                    {"clear", f.clear},
                                    {"diameter_mm", f.diameterMm},
                                    {"intima", f.intimaScore},
+                                   {"chord_curvature", f.chordCurvature.value_or(0.0)},
                                    {"contact", f.tissueVisible},
                                    {"true_plane_offset_mm", planeOffsetMm},
+                                   {"true_plane_angle_deg", planeAngleRad * 180.0 / 3.14159265358979323846},
+                                   {"no_vessel", f.noVesselReason != nullptr ? f.noVesselReason : ""},
                                    {"true_indentation_mm", indentationMm}}
                         .dump()
                  << "\n";
@@ -210,6 +214,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
         double atS;
         sequence::ImageFeedback feedback;
         double planeOffsetMm;
+        double planeAngleRad;
         double indentationMm;
     };
     std::deque<Pending> pending;
@@ -225,18 +230,18 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
             nextFrameS += frameS;
             clock.t = t;
             if (auto frame = rig.acquire()) {
-                const auto feedback = rig.analysis().process(
-                    *frame, rig.source().spacingMm(), t + options.analysisLatencyS, rig.pilot().scanEpoch());
+                const auto feedback = rig.analysis().process(*frame, rig.source().spacingMm(),
+                                                             t + options.analysisLatencyS, rig.pilot().cue());
                 const sim::RenderedFrame& truth = rig.source().lastFrame();
-                pending.push_back(
-                    {t + options.analysisLatencyS, feedback, truth.planeOffsetMm, truth.indentationMm});
+                pending.push_back({t + options.analysisLatencyS, feedback, truth.planeOffsetMm,
+                                   truth.planeAngleRad, truth.indentationMm});
             }
         }
         while (!pending.empty() && pending.front().atS <= t + 1e-9) {
             rig.pilot().results().publish(pending.front().feedback);
             tally.score(pending.front().feedback);
             record.frame(pending.front().feedback, pending.front().planeOffsetMm,
-                         pending.front().indentationMm);
+                         pending.front().planeAngleRad, pending.front().indentationMm);
             pending.pop_front();
         }
         step();
@@ -289,8 +294,8 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
         for (double next = clock.nowS(); !stop.stop_requested(); next += frameS) {
             clock.sleepUntil(next);
             if (auto frame = rig.acquire()) {
-                const auto feedback = rig.analysis().process(*frame, rig.source().spacingMm(), clock.nowS(),
-                                                             rig.pilot().scanEpoch());
+                const auto feedback =
+                    rig.analysis().process(*frame, rig.source().spacingMm(), clock.nowS(), rig.pilot().cue());
                 // Thread-bridging: the analysis worker publishes, the control thread takes the newest.
                 rig.pilot().results().publish(feedback);
                 tally.score(feedback);

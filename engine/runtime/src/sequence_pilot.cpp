@@ -48,6 +48,7 @@ PilotCommand SequencePilot::cycle(const CycleView& view) {
         latency_.add(view.tS - in.image->frameS);
     }
     epoch_.store(sequence_.scanEpoch(), std::memory_order_relaxed);
+    followDepthMm_.store(sequence_.followDepthMm().value_or(-1.0), std::memory_order_relaxed);
     const int state = static_cast<int>(sequence_.state());
     if (state_.load(std::memory_order_relaxed) != state) {
         state_.store(state, std::memory_order_release);
@@ -57,6 +58,14 @@ PilotCommand SequencePilot::cycle(const CycleView& view) {
             .skinContact = out.skinContact,
             .quickStop = out.quickStop,
             .quickStopReason = sequence_.lastReason()};
+}
+
+sequence::AnalysisCue SequencePilot::cue() const noexcept {
+    sequence::AnalysisCue c{.scanEpoch = epoch_.load(std::memory_order_relaxed)};
+    if (const double depth = followDepthMm_.load(std::memory_order_relaxed); depth >= 0.0) {
+        c.followDepthMm = depth;
+    }
+    return c;
 }
 
 }  // namespace sonopilot::runtime

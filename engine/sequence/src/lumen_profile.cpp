@@ -2,37 +2,45 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Dense>
 
 namespace sonopilot::sequence {
+namespace {
+constexpr double kDipFraction = 0.2;  // of the fitted squared chord: a sample this far below it is left out
+// The measured chord curvature over the ideal -4 sin^2 t: the contour's smoothing and the columns left out
+// at the image's edges flatten it (about 0.75 on the virtual patient, over 2-15 degrees).
+constexpr double kCurvatureGain = 0.75;
+constexpr double kMaxResidual = 0.03;  // a curvature residual counts at most this much
+}  // namespace
 
-void LumenProfile::add(double pos, double diameterMm, int score) noexcept {
-    if (count_ < kCapacity && std::isfinite(pos) && std::isfinite(diameterMm) && diameterMm >= 0.0) {
-        pos_[count_] = pos;
-        diameter_[count_] = diameterMm;
-        score_[count_] = score;
-        ++count_;
+void LumenProfile::add(const Sample& sample) noexcept {
+    if (count_ < kCapacity && std::isfinite(sample.pos) && std::isfinite(sample.diameterMm) &&
+        sample.diameterMm >= 0.0 && std::isfinite(sample.depthMm) &&
+        (!sample.chordCurvature || std::isfinite(*sample.chordCurvature))) {
+        samples_[count_++] = sample;
     }
 }
 
 int LumenProfile::bestScoreNear(double pos, double halfWidth) const noexcept {
     int best = 0;
     for (std::size_t i = 0; i < count_; ++i) {
-        if (std::abs(pos_[i] - pos) <= halfWidth) {
-            best = std::max(best, score_[i]);
+        if (std::abs(samples_[i].pos - pos) <= halfWidth) {
+            best = std::max(best, samples_[i].score);
         }
     }
     return best;
 }
 
-std::optional<double> LumenProfile::peak(double anchor) const {
+std::optional<std::pair<std::size_t, std::size_t>> LumenProfile::run(double anchor) const {
     constexpr std::size_t kMinSamples = 5;
-    constexpr double kMaxJump = 0.3;  // relative change between neighbouring samples within one vessel
+    constexpr double kMaxJump = 0.3;        // relative change between neighbouring samples within one vessel
+    constexpr double kMaxDepthJump = 0.25;  // of the centre's depth, relative to the diameter
     std::size_t best = count_;
     for (std::size_t i = 0; i < count_; ++i) {
-        if (diameter_[i] > 0.0 &&
-            (best == count_ || std::abs(pos_[i] - anchor) < std::abs(pos_[best] - anchor))) {
+        if (samples_[i].diameterMm > 0.0 &&
+            (best == count_ || std::abs(samples_[i].pos - anchor) < std::abs(samples_[best].pos - anchor))) {
             best = i;
         }
     }
@@ -40,8 +48,10 @@ std::optional<double> LumenProfile::peak(double anchor) const {
         return std::nullopt;
     }
     const auto sameVessel = [&](std::size_t a, std::size_t b) {
-        return diameter_[a] > 0.0 && diameter_[b] > 0.0 &&
-               std::abs(diameter_[a] - diameter_[b]) <= kMaxJump * std::max(diameter_[a], diameter_[b]);
+        const double wider = std::max(samples_[a].diameterMm, samples_[b].diameterMm);
+        return samples_[a].diameterMm > 0.0 && samples_[b].diameterMm > 0.0 &&
+               std::abs(samples_[a].diameterMm - samples_[b].diameterMm) <= kMaxJump * wider &&
+               std::abs(samples_[a].depthMm - samples_[b].depthMm) <= kMaxDepthJump * wider;
     };
     std::size_t lo = best;
     std::size_t hi = best;
@@ -54,27 +64,131 @@ std::optional<double> LumenProfile::peak(double anchor) const {
     if (hi - lo + 1 < kMinSamples) {
         return std::nullopt;
     }
+    return std::pair{lo, hi};
+}
+
+std::optional<LumenProfile::Extent> LumenProfile::extent(double anchor) const {
+    const auto found = run(anchor);
+    if (!found) {
+        return std::nullopt;
+    }
+    const auto [lo, hi] = *found;
+    Extent e{.from = samples_[lo].pos, .to = samples_[hi].pos};
+    for (std::size_t i = lo; i <= hi; ++i) {
+        e.widestMm = std::max(e.widestMm, samples_[i].diameterMm);
+    }
+    return e;
+}
+
+std::optional<LumenProfile::ScorePeak> LumenProfile::scorePeak(double anchor, double halfWidth, double around,
+                                                               double within) const {
+    const auto found = run(anchor);
+    if (!found) {
+        return std::nullopt;
+    }
+    const auto [lo, hi] = *found;
+    std::optional<ScorePeak> best;
+    std::array<int, kCapacity> scores{};
+    std::size_t n = 0;
+    for (std::size_t i = lo; i <= hi; ++i) {
+        scores[n++] = samples_[i].score;
+        if (std::abs(samples_[i].pos - around) > within) {
+            continue;
+        }
+        double sum = 0.0;
+        int count = 0;
+        for (std::size_t j = lo; j <= hi; ++j) {
+            if (std::abs(samples_[j].pos - samples_[i].pos) <= halfWidth) {
+                sum += samples_[j].score;
+                ++count;
+            }
+        }
+        if (!best || sum / count > best->mean) {
+            best = ScorePeak{.pos = samples_[i].pos, .mean = sum / count};
+        }
+    }
+    if (best) {
+        std::nth_element(scores.begin(), scores.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                         scores.begin() + static_cast<std::ptrdiff_t>(n));
+        best->typical = scores[n / 2];
+    }
+    return best;
+}
+
+std::optional<double> LumenProfile::alignment(double anchor, double within) const {
+    constexpr std::size_t kMinMeasured = 8;
+    constexpr double kStepRad = 0.001;
+    const auto found = run(anchor);
+    if (!found) {
+        return std::nullopt;
+    }
+    const auto [lo, hi] = *found;
+    std::size_t measured = 0;
+    for (std::size_t i = lo; i <= hi; ++i) {
+        measured += samples_[i].chordCurvature ? 1U : 0U;
+    }
+    if (measured < kMinMeasured) {
+        return std::nullopt;
+    }
+    // The p0 whose c = -4 k (p - p0)^2 fits best, with k fixed: fitting k as well lets a flat profile (near
+    // alignment, where the specular intima bends the chord) put p0 anywhere, where a fixed k puts it at the
+    // flat part. Residuals are clipped, so a frame whose contour leaked weighs little.
+    double bestResidual = std::numeric_limits<double>::infinity();
+    std::optional<double> best;
+    for (double p0 = -within; p0 <= within; p0 += kStepRad) {
+        double residual = 0.0;
+        for (std::size_t i = lo; i <= hi; ++i) {
+            if (const auto& c = samples_[i].chordCurvature) {
+                const double e = *c + 4.0 * kCurvatureGain * (samples_[i].pos - p0) * (samples_[i].pos - p0);
+                residual += std::min(e * e, kMaxResidual * kMaxResidual);
+            }
+        }
+        if (residual < bestResidual) {
+            bestResidual = residual;
+            best = p0;
+        }
+    }
+    return best;
+}
+
+std::optional<double> LumenProfile::peak(double anchor) const {
+    const auto found = run(anchor);
+    if (!found) {
+        return std::nullopt;
+    }
+    const auto [lo, hi] = *found;
     std::size_t widest = lo;
     for (std::size_t i = lo; i <= hi; ++i) {
-        widest = diameter_[i] > diameter_[widest] ? i : widest;
+        widest = samples_[i].diameterMm > samples_[widest].diameterMm ? i : widest;
     }
-    // Least squares d^2 = a + b p + c p^2 over the run, about its middle for conditioning.
-    const double mid = 0.5 * (pos_[lo] + pos_[hi]);
-    Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d atb = Eigen::Vector3d::Zero();
-    for (std::size_t i = lo; i <= hi; ++i) {
-        const double p = pos_[i] - mid;
-        const Eigen::Vector3d row(1.0, p, p * p);
-        ata += row * row.transpose();
-        atb += row * (diameter_[i] * diameter_[i]);
-    }
-    const double span = std::abs(pos_[hi] - pos_[lo]);
+    // Least squares d^2 = a + b p + c p^2 over the run, about its middle for conditioning; then again without
+    // the samples far below the first fit. Those are where the plane is on the axis and the specular intima
+    // shows: the lumen's edge there is the intima, where off the axis the dark media adds to the lumen, so
+    // the chord dips just where it should peak.
+    const double mid = 0.5 * (samples_[lo].pos + samples_[hi].pos);
+    const auto fit = [&](const Eigen::Vector3d* first) {
+        Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+        for (std::size_t i = lo; i <= hi; ++i) {
+            const double p = samples_[i].pos - mid;
+            const Eigen::Vector3d row(1.0, p, p * p);
+            const double d2 = samples_[i].diameterMm * samples_[i].diameterMm;
+            if (first != nullptr && d2 < (1.0 - kDipFraction) * row.dot(*first)) {
+                continue;
+            }
+            ata += row * row.transpose();
+            atb += row * d2;
+        }
+        return Eigen::Vector3d(ata.ldlt().solve(atb));
+    };
+    const Eigen::Vector3d firstFit = fit(nullptr);
+    const Eigen::Vector3d coef = firstFit.allFinite() ? fit(&firstFit) : firstFit;
+    const double span = std::abs(samples_[hi].pos - samples_[lo].pos);
     if (span <= 0.0) {
-        return pos_[widest];
+        return samples_[widest].pos;
     }
-    const Eigen::Vector3d coef = ata.ldlt().solve(atb);
     if (!coef.allFinite() || coef[2] >= 0.0) {
-        return pos_[widest];  // no top inside the run: the widest sample
+        return samples_[widest].pos;  // no top inside the run: the widest sample
     }
     const double top = -coef[1] / (2.0 * coef[2]);
     return mid + std::clamp(top, -0.5 * span, 0.5 * span);

@@ -24,12 +24,27 @@ constexpr double kTurnRadS = 10.0 * kDeg;   // rotation speed of moves that are 
 constexpr int kIntimaPasses = 3;            // y (onto the axis), z (alignment), y again (the intima)
 constexpr double kOnAxisMm = 0.3;           // y: the window about the lumen's widest where the score decides
 constexpr double kAlignedRad = 0.5 * kDeg;  // z: likewise
-constexpr double kScoreNearMm = 0.75;       // y: the best score is taken this close to the peak
-constexpr double kCoarseMm = 0.25;          // y, first pass: stop this close to the lumen's widest
-constexpr int kMaxRecentres = 2;  // y: scans moved on towards a lumen still widening at the range's end
+constexpr double kAlignBeyond = 2.0;        // z: the alignment is looked for this many ranges either side
+constexpr double kScoreWindowRad = 0.75 * kDeg;  // z: the score is averaged this far either side
+constexpr double kClearScoreRatio = 1.2;  // z: a score peak this far above the turn's median is the intima
+constexpr double kScoreNearMm = 0.75;     // y: the best score is taken this close to the peak
+constexpr double kScoreWindowMm = 0.15;   // y, last pass: the score is averaged this far either side
+constexpr double kCoarseMm = 0.25;        // y, first pass: stop this close to the lumen's widest
+constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
+constexpr double kMaxCrossMm = 15.0;  // or after this far across it
+constexpr int kMaxRecentres = 2;      // y: scans moved on towards a lumen still widening at the range's end
 
 // The median of the first n values (n >= 1). A small insertion sort: std::sort on these few values trips
 // GCC 12's -Warray-bounds (a false positive) under the sanitizer build's optimisation.
+LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score) {
+    return f.vessel ? LumenProfile::Sample{.pos = pos,
+                                           .diameterMm = f.diameterMm,
+                                           .depthMm = f.depthMm,
+                                           .score = score,
+                                           .chordCurvature = f.chordCurvature}
+                    : LumenProfile::Sample{.pos = pos};
+}
+
 template <typename T, std::size_t N>
 T median(std::array<T, N> v, std::size_t n) {
     n = std::min(n, N);
@@ -73,8 +88,9 @@ double ProbeSequence::applyPartialContact() {
 
 bool ProbeSequence::excluded(double s) const {
     for (int i = 0; i < exclusionCount_; ++i) {
-        if (std::abs(s - exclusions_[static_cast<std::size_t>(i)]) * path_.mmPerUnit(s) <
-            params_.ijvExclusionMm) {
+        const auto& [from, to] = exclusions_[static_cast<std::size_t>(i)];
+        const double marginS = params_.ijvExclusionMm / path_.mmPerUnit(s);
+        if (s >= from - marginS && s <= to + marginS) {
             return true;
         }
     }
@@ -178,6 +194,7 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle) {
     }
     yawRad_ = yawFor(yawIndex_, params_.yawStepDeg);
     ++scanEpoch_;
+    followDepthMm_.reset();
     enter(State::CcaSearch, tS, "scanning the path at %+.0f deg (angle %d of %d)", yawRad_ / kDeg,
           anglesTried_, params_.maxSearchAngles);
     setPhase(Phase::ToStart);
@@ -191,21 +208,63 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
         }
         return;
     }
+    if (phase_ == Phase::Return) {
+        // Back to the found vessel's widest, where the IJV test presses.
+        const double step = params_.scanSpeedMmS * dtS_ / path_.mmPerUnit(pathS_);
+        pathS_ =
+            std::abs(peakAt_ - pathS_) <= step ? peakAt_ : pathS_ + std::copysign(step, peakAt_ - pathS_);
+        if (moveToward(pathPose(pathS_), 2.0 * params_.scanSpeedMmS, kTurnRadS) && pathS_ == peakAt_) {
+            diameterCount_ = 0;
+            framesSeen_ = 0;
+            // The IJV test judges this vessel, and the analysis follows it from here.
+            if (newest_ && newest_->vessel && in.tS - newest_->frameS <= params_.maxResultAgeS) {
+                followDepthMm_ = newest_->depthMm;
+            }
+            enter(State::IjvTest, in.tS,
+                  "clear longitudinal section, diameter %.1f mm at its widest, %.1f mm along the path",
+                  crossDiameterMm_, pathS_ * path_.mmPerUnit(pathS_));
+            setPhase(Phase::Measure);
+        }
+        return;
+    }
     const double endS = scanDirection_ < 0.0 ? 0.0 : path_.end();
     pathS_ += scanDirection_ * params_.scanSpeedMmS * dtS_ / path_.mmPerUnit(pathS_);
     pathS_ = std::clamp(pathS_, 0.0, path_.end());
     (void)moveToward(pathPose(pathS_), 2.0 * params_.scanSpeedMmS, kTurnRadS);
-    if (image_ && in.tS - phaseS_ > params_.maxResultAgeS) {
+    const bool usable = image_ && in.tS - phaseS_ > params_.maxResultAgeS;
+    if (phase_ == Phase::Sweep && usable) {
         if (image_->vessel && image_->clear && !excluded(pathS_)) {
-            diameterCount_ = 0;
-            framesSeen_ = 0;
-            enter(State::IjvTest, in.tS,
-                  "clear longitudinal section, diameter %.1f mm, at %.1f mm along the path",
-                  image_->diameterMm, pathS_ * path_.mmPerUnit(pathS_));
-            setPhase(Phase::Measure);
-            return;
+            // A clear section: scan on across the vessel, recording its diameter, to press it at its widest.
+            // The first clear frame is usually near the vessel's edge, where a collapsing vein's chord
+            // changes least under the press. (Our addition: the paper presses where the section appeared.)
+            profile_.clear();
+            crossFromS_ = pathS_;
+            lostFrames_ = 0;
+            setPhase(Phase::Across);
+        } else {
+            partialSeen_ = partialSeen_ || (image_->partialCca && image_->scanEpoch == scanEpoch_);
         }
-        partialSeen_ = partialSeen_ || (image_->partialCca && image_->scanEpoch == scanEpoch_);
+    }
+    if (phase_ == Phase::Across) {
+        if (image_ && image_->frameS >= phaseS_) {
+            profile_.add(sampleAt(pathS_, *image_, 0));
+            lostFrames_ = image_->vessel ? 0 : lostFrames_ + 1;
+        }
+        const double crossedMm = std::abs(pathS_ - crossFromS_) * path_.mmPerUnit(pathS_);
+        if (lostFrames_ >= kCrossLostFrames || crossedMm >= kMaxCrossMm || pathS_ == endS) {
+            const auto peak = profile_.peak(crossFromS_);
+            const auto extent = profile_.extent(crossFromS_);
+            if (peak && extent) {
+                peakAt_ = *peak;
+                crossLoS_ = extent->from;
+                crossHiS_ = extent->to;
+                crossDiameterMm_ = extent->widestMm;
+                setPhase(Phase::Return);
+                return;
+            }
+            setPhase(Phase::Sweep);  // too few frames of it to place it: search on
+        }
+        return;
     }
     if (pathS_ == endS) {
         // Nothing clear along the path at this angle. A wide locus of a small dark zone (a partial CCA) says
@@ -237,6 +296,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 }
                 setPhase(Phase::Press);
             } else if (framesSeen_ >= 2 * kDiameterFrames) {
+                followDepthMm_.reset();
                 enter(State::CcaSearch, in.tS, "the vessel did not stay in view; searching on");
                 setPhase(Phase::Sweep);
             }
@@ -283,13 +343,15 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 if (ijvChange_ > params_.ijvChangeThreshold) {
                     ++ijvRejections_;
                     if (exclusionCount_ < static_cast<int>(exclusions_.size())) {
-                        exclusions_[static_cast<std::size_t>(exclusionCount_++)] = pathS_;
+                        exclusions_[static_cast<std::size_t>(exclusionCount_++)] = {
+                            std::min(crossLoS_, crossHiS_), std::max(crossLoS_, crossHiS_)};
                     }
                     if (ijvRejections_ >= params_.maxIjvAttempts) {
                         retractFor(in.tS, "%d compressible vessels (IJV) and no CCA", ijvRejections_);
                         return;
                     }
                     ++scanEpoch_;
+                    followDepthMm_.reset();
                     enter(
                         State::CcaSearch, in.tS,
                         "IJV: diameter %.1f -> %.1f mm (%.0f%%) under the %.0f mm press; searching beyond it",
@@ -362,13 +424,25 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
             if (image_ && image_->frameS >= phaseS_) {
-                profile_.add(sweepPos_, image_->vessel ? image_->diameterMm : 0.0, score);
+                profile_.add(sampleAt(sweepPos_, *image_, score));
             }
             if (sweepPos_ < range) {
                 break;
             }
-            // The vessel followed is the one at the scan's centre, where the last pass left it.
-            const std::optional<double> peak = profile_.peak(0.0);
+            // The vessel followed is the one at the scan's centre, where the last pass left it. In y the
+            // lumen's widest is the axis; about z the chord's curvature along the image places the alignment
+            // (see LumenProfile), even beyond the turn's range (then it is scanned again about there).
+            std::optional<double> peak =
+                y ? profile_.peak(0.0) : profile_.alignment(0.0, kAlignBeyond * range);
+            // Within a few degrees of alignment the specular intima shows along part of the image, which
+            // bends the chord's curvature; there the paper's cue, the score, stands out and decides.
+            if (const auto best = profile_.scorePeak(0.0, kScoreWindowRad, 0.0, range);
+                !y && best && best->mean >= kClearScoreRatio * best->typical) {
+                peak = best->pos;
+            }
+            kLog.log(log::Level::Debug, "intima search pass %d (%s): %zu samples, peak %s%.2f %s",
+                     intimaPass_ + 1, y ? "y" : "z", profile_.size(), peak ? "" : "none ",
+                     peak ? (y ? *peak : *peak / kDeg) : 0.0, y ? "mm" : "deg");
             if (!peak) {
                 if (++intimaAttempts_ > params_.maxIntimaAttempts) {
                     beginCcaSearch(in.tS, false);
@@ -384,8 +458,16 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             } else {
                 // The best score crossing the artery: the paper's "maximum score during the scan", taken
                 // over the artery itself so that a neighbouring vessel or a speckle outlier does not set it.
+                // On the last pass the stop is where the score peaks near the lumen's widest: the specular
+                // intima shows only within a fraction of a millimetre of the axis, which the chord, blunt at
+                // its top, cannot place as closely.
                 peakAt_ = *peak;
-                sweepMax_ = profile_.bestScoreNear(peakAt_, kScoreNearMm);
+                const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
+                if (const auto best = profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kScoreNearMm);
+                    y && finalPass && best) {
+                    peakAt_ = best->pos;
+                }
+                sweepMax_ = profile_.bestScoreNear(peakAt_, finalPass ? kOnAxisMm : kScoreNearMm);
                 setPhase(Phase::Return);
             }
             break;
@@ -410,7 +492,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             // The first y pass only brings the plane onto the axis (the lumen's widest); the last one also
             // asks for the paper's 80%.
             const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
-            const bool atPeak = std::abs(sweepPos_ - peakAt_) <= (finalPass ? tolerance : kCoarseMm);
+            const bool atPeak = std::abs(sweepPos_ - peakAt_) <= (finalPass || !y ? tolerance : kCoarseMm);
             const bool scoreOk = score >= static_cast<int>(std::ceil(params_.intimaStopFraction * sweepMax_));
             if (atPeak && (!finalPass || (fresh && scoreOk))) {
                 if (y) {

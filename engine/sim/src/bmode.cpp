@@ -227,6 +227,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         const Eigen::Vector3d onBeam = faceCentre + zAxis * (a.ccaCentre - faceCentre).dot(zAxis);
         const Eigen::Vector3d nearest = a.ccaCentre + u * (onBeam - a.ccaCentre).dot(u);
         frame_.planeOffsetMm = std::abs(yAxis.dot(nearest - faceCentre));
+        frame_.planeAngleRad = std::asin(std::min(1.0, std::abs(yAxis.dot(u))));
     }
 
     // Per row: depth, round-trip attenuation less TGC, gain, and the indentation's decay.

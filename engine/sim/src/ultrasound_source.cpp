@@ -25,6 +25,7 @@ devices::ReadResult SimUltrasoundSource::next() {
     last_.contactFraction = f.contactFraction;
     last_.indentationMm = f.indentationMm;
     last_.planeOffsetMm = f.planeOffsetMm;
+    last_.planeAngleRad = f.planeAngleRad;
     last_.imageArea = f.imageArea;
     r.frame.grey = f.grey.clone();  // the frame leaves the source; the renderer reuses its buffer
     r.status = devices::ReadStatus::Ok;

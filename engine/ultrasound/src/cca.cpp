@@ -16,6 +16,7 @@
 // its
 //   walls is chosen: artery walls (intima-media-adventitia) are thicker and more echogenic than a vein's.
 
+#include <limits>
 #include <numeric>
 
 #include "internal.hpp"
@@ -349,7 +350,8 @@ void smoothContour(const std::vector<int>& y, std::vector<float>& out, std::vect
 
 }  // namespace
 
-void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws, CcaResult& out) {
+void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<double> followDepthMm,
+               CcaWorkspace& ws, CcaResult& out) {
     out.cca = false;
     out.clear = false;
     out.penalty = 0;
@@ -449,6 +451,22 @@ void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws
         if (cand.longitudinal && cand.penalty <= bestPenalty + tolerance && cand.wallRatio > bestRatio) {
             bestRatio = cand.wallRatio;
             chosen = static_cast<int>(c);
+        }
+    }
+    // A followed vessel wins over the rule above: stacked vessels (the IJV above the CCA) can both look like
+    // arteries in one frame, and the caller knows which one it identified.
+    if (followDepthMm) {
+        double nearest = std::numeric_limits<double>::infinity();
+        for (std::size_t c = 0; c < out.candidates.size(); ++c) {
+            const auto& cand = out.candidates[c];
+            const double offMm =
+                std::abs((static_cast<double>(cand.centre.y) - g.offset.y) * g.spacingMm - *followDepthMm);
+            const double withinMm = std::max(params.followToleranceMm,
+                                             params.followToleranceFraction * cand.diameterPx * g.spacingMm);
+            if (cand.longitudinal && offMm <= withinMm && offMm < nearest) {
+                nearest = offMm;
+                chosen = static_cast<int>(c);
+            }
         }
     }
     if (chosen < 0) {

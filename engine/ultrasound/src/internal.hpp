@@ -1,4 +1,6 @@
 #pragma once
+
+#include <optional>
 // Buffers and helpers shared by the analysis stages. Every buffer is sized on the first frame of a size and
 // reused.
 
@@ -141,7 +143,10 @@ inline void accumulate(const unsigned char* __restrict row, int n, float* __rest
 
 // Stage entry points (one file each).
 ImageArea detectImageArea(const cv::Mat& grey, const AnalysisParams& params, AreaWorkspace& ws);
-void detectCca(const Geometry& g, const AnalysisParams& params, CcaWorkspace& ws, CcaResult& out);
+/// `followDepthMm`: prefer the valid lumen centred nearest this depth below the area's top (a vessel the
+/// caller has identified), where one lies close enough to it.
+void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<double> followDepthMm,
+               CcaWorkspace& ws, CcaResult& out);
 void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorkspace& cca,
                 const CcaResult& result, bool farWall, WallWorkspace& ws, WallLayers& out);
 void detectContact(const Geometry& g, const AnalysisParams& params, int noiseFloor, ContactWorkspace& ws,

@@ -1,7 +1,8 @@
 #pragma once
 // The detection stage of the pipeline: a B-mode frame in, the sequence's ImageFeedback out. It owns the
 // stream's analyzer (eq. 4 compares consecutive frames of one stream, so one stream has one analyzer) and the
-// partial-CCA locus tracker, which restarts whenever the sequence starts a new scan (its scan epoch).
+// partial-CCA locus tracker, which restarts whenever the sequence starts a new scan (its scan epoch). It
+// follows the vessel the sequence has identified (the cue's depth).
 
 #include <cstdint>
 #include <optional>
@@ -21,7 +22,7 @@ public:
     /// nothing: the sequence's watchdog sees no usable frame).
     [[nodiscard]] sequence::ImageFeedback process(const devices::ReadResult& frame,
                                                   std::optional<double> spacingMm, double analysedS,
-                                                  std::uint32_t scanEpoch);
+                                                  const sequence::AnalysisCue& cue);
     [[nodiscard]] const ultrasound::FrameAnalysis* lastAnalysis() const noexcept { return last_; }
     [[nodiscard]] std::uint64_t corruptFrames() const noexcept { return corrupt_; }
 

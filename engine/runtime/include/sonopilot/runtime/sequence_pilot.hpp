@@ -25,8 +25,8 @@ public:
     void command(OperatorCommand c) { commands_.publish({c, ++commandSerial_}); }
     /// The analysis thread publishes here.
     [[nodiscard]] LatestValue<sequence::ImageFeedback>& results() noexcept { return results_; }
-    /// The scan epoch for the analysis stage (any thread).
-    [[nodiscard]] std::uint32_t scanEpoch() const noexcept { return epoch_.load(std::memory_order_relaxed); }
+    /// The sequence's cue for the analysis stage (any thread).
+    [[nodiscard]] sequence::AnalysisCue cue() const noexcept;
     /// The sequence's state, for other threads; they may wait on it changing (std::atomic::wait).
     [[nodiscard]] const std::atomic<int>& publishedState() const noexcept { return state_; }
 
@@ -53,6 +53,7 @@ private:
     LatestValue<Request> commands_;
     std::uint64_t commandSerial_ = 0;  // the commanding thread's
     std::atomic<std::uint32_t> epoch_{0};
+    std::atomic<double> followDepthMm_{-1.0};  ///< negative: no vessel followed
     std::atomic<int> state_{0};
     std::optional<sequence::ImageFeedback> newest_;
     std::optional<double> startRequestedS_;  ///< a Start waiting for the robot

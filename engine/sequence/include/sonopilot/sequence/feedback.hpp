@@ -3,6 +3,7 @@
 // workers to the control thread through a latest-value slot (no allocation, no pointers into the analyzer).
 
 #include <cstdint>
+#include <optional>
 
 #include "sonopilot/ultrasound/partial_cca.hpp"
 #include "sonopilot/ultrasound/results.hpp"
@@ -19,14 +20,28 @@ struct ImageFeedback {
     bool tissueVisible = false;
     ultrasound::Side gapSide = ultrasound::Side::None;  ///< a dark vertical band at this end of the image
     // The CCA
-    bool vessel = false;  ///< a longitudinal section of a vessel
-    bool clear = false;   ///< penalty below 20% of the width
+    bool vessel = false;                   ///< a longitudinal section of a vessel
+    bool clear = false;                    ///< penalty below 20% of the width
+    const char* noVesselReason = nullptr;  ///< why no vessel was found (the analysis' static text)
     double diameterMm = 0.0;
     double centreOffsetMm = 0.0;  ///< of the lumen's centre from the image's centre column, along probe x
     double depthMm = 0.0;         ///< of the lumen's centre below the face
     int intimaScore = 0;          ///< the far wall's (the paper's score)
+    /// The quadratic coefficient of the squared diameter along the array, d^2(x) = a + b x + c x^2 (x in mm
+    /// from the image centre): a plane at an angle t to a tube of radius R cuts it at a distance growing
+    /// with x sin t, so c = -4 sin^2 t, whatever the plane's offset. Near 0 when aligned; none without
+    /// enough columns.
+    std::optional<double> chordCurvature;
     bool partialCca = false;      ///< a wide locus of a small dark zone during this scan
     std::uint32_t scanEpoch = 0;  ///< the scan the partial-CCA locus belongs to
+};
+
+/// What the sequence tells the analysis about the frames to come (it crosses back from the control thread).
+struct AnalysisCue {
+    std::uint32_t scanEpoch = 0;  ///< the partial-CCA locus restarts when it changes
+    /// The identified CCA's depth below the face (mm), once the IJV test has passed it: the analysis follows
+    /// that vessel rather than another one in the same frame.
+    std::optional<double> followDepthMm;
 };
 
 /// Condenses one analysis. `spacingMm` is the working spacing of the analysis.

@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -84,6 +85,9 @@ public:
     [[nodiscard]] const SequenceParams& params() const noexcept { return params_; }
     /// The scan the partial-CCA locus should belong to: the analysis restarts its tracking when it changes.
     [[nodiscard]] std::uint32_t scanEpoch() const noexcept { return scanEpoch_; }
+    /// The depth (mm below the face) of the vessel the analysis should follow: the one the IJV test is
+    /// judging, then the identified CCA; none while searching.
+    [[nodiscard]] std::optional<double> followDepthMm() const noexcept { return followDepthMm_; }
     /// Why the sequence left its last state (the newest transition's reason).
     [[nodiscard]] const char* lastReason() const noexcept;
 
@@ -101,7 +105,9 @@ private:
         ToStart,
         Sweep,
         Return,
-        Final
+        Final,
+        Across
+
     };
     enum class Axis { Y, Z };
 
@@ -172,9 +178,15 @@ private:
     int anglesTried_ = 0;
     double yawRad_ = 0.0;
     std::uint32_t scanEpoch_ = 0;
-    std::array<double, 8> exclusions_{};  ///< path parameters of rejected IJVs
+    /// Path parameter spans of rejected IJVs (as seen crossing them), not searched again (with a margin).
+    std::array<std::pair<double, double>, 8> exclusions_{};
     int exclusionCount_ = 0;
     int ijvRejections_ = 0;
+    double crossFromS_ = 0.0;  ///< where the vessel was first seen clear
+    double crossLoS_ = 0.0;    ///< and the span of path over which it was seen
+    double crossHiS_ = 0.0;
+    double crossDiameterMm_ = 0.0;
+    std::optional<double> followDepthMm_;
     // IJV test
     std::array<double, 8> diameters_{};
     int diameterCount_ = 0;

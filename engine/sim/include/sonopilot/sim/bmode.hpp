@@ -24,6 +24,7 @@ struct RenderedFrame {
     double contactFraction = 0.0;  ///< of the array in contact with the skin (through the gel)
     double indentationMm = 0.0;    ///< of the face centre below the undeformed skin
     double planeOffsetMm = 0.0;    ///< distance of the image plane from the CCA's axis, at the image centre
+    double planeAngleRad = 0.0;    ///< angle between the CCA's axis and the image plane
 };
 
 class BModeRenderer {

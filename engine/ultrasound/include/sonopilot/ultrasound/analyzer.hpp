@@ -28,6 +28,10 @@ public:
 
     /// Analyse within a fixed area instead of detecting it (config `ultrasound.roi`); nullopt for auto.
     void setFixedArea(std::optional<cv::Rect> area);
+    /// Follow an identified vessel: prefer the valid lumen whose centre lies nearest `depthMm` below the
+    /// image area's top (within `follow_tolerance_mm`, or a fraction of its diameter); nullopt: the usual
+    /// choice. Only with a known spacing.
+    void setFollowDepth(std::optional<double> depthMm) noexcept { followDepthMm_ = depthMm; }
     /// Forget the previous frame (a new stream), so the next contact difference is not against a stale frame.
     void resetStream();
 
@@ -41,6 +45,7 @@ public:
 private:
     AnalysisParams params_;
     std::optional<cv::Rect> fixedArea_;
+    std::optional<double> followDepthMm_;
     FrameAnalysis result_;
     std::unique_ptr<detail::Workspace> ws_;
 };

@@ -41,6 +41,11 @@ struct AnalysisParams {
     /// ...and brighter than the frame's typical tissue (median column mean): vessel walls are echogenic,
     /// while the tissue around a non-vessel dark gap is ordinary.
     double minWallContrast = 1.10;
+    /// A followed vessel (BModeAnalyzer::setFollowDepth) is the valid lumen centred within this of the
+    /// followed depth, or within this fraction of its diameter where that is more: a frame's motion (the
+    /// press, the breath) moves a vessel by far less, and stacked vessels lie a diameter or more apart.
+    double followToleranceMm = 1.5;
+    double followToleranceFraction = 0.3;
 
     // --- LI / MA interfaces (eq. 3)
     // ---------------------------------------------------------------------------
