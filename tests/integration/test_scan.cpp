@@ -70,11 +70,14 @@ private slots:
         QVERIFY(r.timeToHoldS && *r.timeToHoldS < 120.0);
         QCOMPARE(r.limiterRejections, 0U);
         QVERIFY(r.maxForceN < motion::defaultLimits(motion::Mechanism::Ups).maxForceN);
-        // The paper's order (a search may run again after an unsuccessful intima search), ending held.
-        const std::vector<std::string> expected{"contact", "surface_path", "cca_search", "ijv_test",
-                                                "intima_search"};
+        // The paper's order, ending held: the search may go on after a rejected vein, but the intima search
+        // only ever follows a passed IJV test.
+        const std::vector<std::string> expected{"contact", "surface_path", "cca_search", "ijv_test"};
         const auto states = visited(r);
-        QVERIFY2(std::equal(expected.begin(), expected.end(), states.begin()) && states.back() == "holding",
+        const auto intima = std::find(states.begin(), states.end(), "intima_search");
+        QVERIFY2(states.size() > expected.size() &&
+                     std::equal(expected.begin(), expected.end(), states.begin()) && intima != states.end() &&
+                     *(intima - 1) == "ijv_test" && states.back() == "holding",
                  qPrintable(QString::fromStdString(r.toJson()["states"].dump())));
         QVERIFY(r.latency.count() > 100);
         // The modelled 20 ms of acquisition and analysis, plus at most a control cycle (0.1 ms bins).

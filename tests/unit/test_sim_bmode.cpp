@@ -109,6 +109,35 @@ private slots:
         QVERIFY(ijvCompressedDiameterMm(s, 7.0) < 0.35 * s.ijvDiameterMm);
     }
 
+    // The image agrees with the anatomy under a press: the tissue above the artery compresses (the artery
+    // comes closer to the face), the pressurised artery itself keeps its diameter but for its few percent.
+    void theArteryKeepsItsDiameterUnderThePress() {
+        const auto cohort = drawCohort(8, 3, false);
+        BModeRenderer renderer;
+        int compared = 0;
+        for (const auto& s : cohort) {
+            ultrasound::BModeAnalyzer analyzer;
+            const auto& light = analyzer.analyze(renderer.render(s, probeOverCca(s, 0.0, -0.5), 0.0).grey,
+                                                 renderer.spec().pixelMm());
+            if (!light.cca.cca || std::abs(*light.cca.diameterMm - s.ccaDiameterMm) > 1.0) {
+                continue;  // not the artery measured (see theDetectorFindsTheCcaAcrossACohort)
+            }
+            const double before = *light.cca.diameterMm;
+            const double depthBefore = light.cca.candidates.front().centre.y;
+            const auto& pressed = analyzer.analyze(renderer.render(s, probeOverCca(s, 0.0, -7.5), 0.0).grey,
+                                                   renderer.spec().pixelMm());
+            if (!pressed.cca.cca) {
+                continue;
+            }
+            ++compared;
+            const double after = *pressed.cca.diameterMm;
+            QVERIFY2(after > 0.85 * before && after < 1.05 * before,
+                     qPrintable(QString("%1: %2 -> %3 mm").arg(s.id.c_str()).arg(before).arg(after)));
+            QVERIFY(pressed.cca.candidates.front().centre.y < depthBefore - 10.0);  // pixels: moved up
+        }
+        QVERIFY(compared >= 4);
+    }
+
     void noContactIsBlack() {
         Subject s;
         BModeRenderer renderer;

@@ -121,22 +121,28 @@ private slots:
 
     void followedVesselIsChosen_data() {
         QTest::addColumn<double>("followMm");  // < 0: none
+        QTest::addColumn<double>("avoidMm");   // < 0: none
         QTest::addColumn<bool>("expectIjv");
         const SyntheticSpec spec;
         const double ijvMm = spec.depthMm - spec.diameterMm / 2.0 - 4.0;
-        QTest::newRow("nothing followed: the artery") << -1.0 << false;
-        QTest::newRow("the IJV followed") << ijvMm + 0.8 << true;
-        QTest::newRow("the CCA followed") << spec.depthMm - 1.0 << false;
-        QTest::newRow("followed depth between them: the usual choice") << ijvMm + 3.5 << false;
+        QTest::newRow("nothing followed: the artery") << -1.0 << -1.0 << false;
+        QTest::newRow("the IJV followed") << ijvMm + 0.8 << -1.0 << true;
+        QTest::newRow("the CCA followed") << spec.depthMm - 1.0 << -1.0 << false;
+        QTest::newRow("followed depth between them: the usual choice") << ijvMm + 3.5 << -1.0 << false;
+        QTest::newRow("the CCA avoided: the other one") << -1.0 << spec.depthMm + 0.5 << true;
+        QTest::newRow("the IJV avoided: the CCA") << -1.0 << ijvMm << false;
+        QTest::newRow("following wins over avoiding") << spec.depthMm << spec.depthMm << false;
     }
     void followedVesselIsChosen() {
         QFETCH(double, followMm);
+        QFETCH(double, avoidMm);
         QFETCH(bool, expectIjv);
         SyntheticSpec spec;
         spec.ijvAbove = true;
         const auto frame = makeFrame(spec);
         BModeAnalyzer analyzer;
         analyzer.setFollowDepth(followMm >= 0.0 ? std::optional<double>(followMm) : std::nullopt);
+        analyzer.setAvoidDepth(avoidMm >= 0.0 ? std::optional<double>(avoidMm) : std::nullopt);
         const auto& a = analyzer.analyze(frame.grey, spec.spacingMm);
         QVERIFY(a.cca.cca);
         const double chosenMm =

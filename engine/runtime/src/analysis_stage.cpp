@@ -14,6 +14,7 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
                                                const sequence::AnalysisCue& cue) {
     const std::uint32_t scanEpoch = cue.scanEpoch;
     analyzer_.setFollowDepth(cue.followDepthMm);
+    analyzer_.setAvoidDepth(cue.avoidDepthMm);
     if (scanEpoch != epoch_) {
         epoch_ = scanEpoch;
         tracker_.reset();
@@ -30,7 +31,7 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
         analyzer_.resetStream();
         last_ = nullptr;
         return sequence::feedbackFrom(ultrasound::FrameAnalysis{}, none, frame.frame.index, frame.frame.tS,
-                                      analysedS, scanEpoch);
+                                      analysedS, cue);
     }
     const ultrasound::FrameAnalysis& a = analyzer_.analyze(frame.frame.grey, spacingMm);
     last_ = &a;
@@ -40,10 +41,9 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
             kLog.log(log::Level::Warn, "B-mode frame %llu cannot be analysed: %s",
                      static_cast<unsigned long long>(frame.frame.index), a.error != nullptr ? a.error : "?");
         }
-        return sequence::feedbackFrom(a, none, frame.frame.index, frame.frame.tS, analysedS, scanEpoch);
+        return sequence::feedbackFrom(a, none, frame.frame.index, frame.frame.tS, analysedS, cue);
     }
-    return sequence::feedbackFrom(a, tracker_.update(a), frame.frame.index, frame.frame.tS, analysedS,
-                                  scanEpoch);
+    return sequence::feedbackFrom(a, tracker_.update(a), frame.frame.index, frame.frame.tS, analysedS, cue);
 }
 
 }  // namespace sonopilot::runtime

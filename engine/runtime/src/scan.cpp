@@ -90,6 +90,8 @@ public:
                                    {"diameter_mm", f.diameterMm},
                                    {"intima", f.intimaScore},
                                    {"chord_curvature", f.chordCurvature.value_or(0.0)},
+                                   {"depth_mm", f.depthMm},
+                                   {"followed_depth_mm", f.followedDiameterMm ? f.followedDepthMm : -1.0},
                                    {"contact", f.tissueVisible},
                                    {"true_plane_offset_mm", planeOffsetMm},
                                    {"true_plane_angle_deg", planeAngleRad * 180.0 / 3.14159265358979323846},

@@ -49,6 +49,7 @@ PilotCommand SequencePilot::cycle(const CycleView& view) {
     }
     epoch_.store(sequence_.scanEpoch(), std::memory_order_relaxed);
     followDepthMm_.store(sequence_.followDepthMm().value_or(-1.0), std::memory_order_relaxed);
+    avoidDepthMm_.store(sequence_.avoidDepthMm().value_or(-1.0), std::memory_order_relaxed);
     const int state = static_cast<int>(sequence_.state());
     if (state_.load(std::memory_order_relaxed) != state) {
         state_.store(state, std::memory_order_release);
@@ -64,6 +65,9 @@ sequence::AnalysisCue SequencePilot::cue() const noexcept {
     sequence::AnalysisCue c{.scanEpoch = epoch_.load(std::memory_order_relaxed)};
     if (const double depth = followDepthMm_.load(std::memory_order_relaxed); depth >= 0.0) {
         c.followDepthMm = depth;
+    }
+    if (const double depth = avoidDepthMm_.load(std::memory_order_relaxed); depth >= 0.0) {
+        c.avoidDepthMm = depth;
     }
     return c;
 }

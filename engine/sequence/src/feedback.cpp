@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Dense>
+
+#include "sonopilot/ultrasound/params.hpp"
 
 namespace sonopilot::sequence {
 namespace {
@@ -54,12 +57,12 @@ std::optional<double> curvatureOf(const ultrasound::Polyline& nearWall, const ul
 
 ImageFeedback feedbackFrom(const ultrasound::FrameAnalysis& a, const ultrasound::PartialCcaResult& partial,
                            std::uint64_t frameIndex, double frameS, double analysedS,
-                           std::uint32_t scanEpoch) {
+                           const AnalysisCue& cue) {
     ImageFeedback f;
     f.frameIndex = frameIndex;
     f.frameS = frameS;
     f.analysedS = analysedS;
-    f.scanEpoch = scanEpoch;
+    f.scanEpoch = cue.scanEpoch;
     f.ok = a.ok;
     if (!a.ok) {
         return f;
@@ -71,6 +74,23 @@ ImageFeedback feedbackFrom(const ultrasound::FrameAnalysis& a, const ultrasound:
     f.clear = a.cca.clear;
     f.noVesselReason = a.cca.cca ? nullptr : a.cca.reason;
     f.partialCca = partial.partialCca;
+    if (cue.followDepthMm) {
+        // The same tolerance as the analysis' own choice of the followed vessel.
+        const ultrasound::AnalysisParams tolerance;
+        double nearest = std::numeric_limits<double>::infinity();
+        for (const auto& c : a.cca.candidates) {
+            const double depthMm = (static_cast<double>(c.centre.y) - a.area.rect.y) * a.spacingMm;
+            const double diameterMm = c.diameterPx * a.spacingMm;
+            const double offMm = std::abs(depthMm - *cue.followDepthMm);
+            if (offMm <=
+                    std::max(tolerance.followToleranceMm, tolerance.followToleranceFraction * diameterMm) &&
+                offMm < nearest) {
+                nearest = offMm;
+                f.followedDiameterMm = diameterMm;
+                f.followedDepthMm = depthMm;
+            }
+        }
+    }
     if (a.cca.cca) {
         const double mm = a.spacingMm;
         f.diameterMm = a.cca.diameterMm.value_or(a.cca.diameterPx * mm);

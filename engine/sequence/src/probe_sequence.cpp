@@ -20,11 +20,7 @@ constexpr double kArrivedMm = 0.02;     // a move has arrived
 constexpr double kMaxReliefMm = 10.0;   // the force guard backs off at most this far
 constexpr double kReliefRelease = 0.8;  // and gives it back below this fraction of the press limit
 constexpr double kArrivedRad = 0.0005;
-// The followed vessel's depth: a result this close to it is that vessel (as the analysis takes it,
-// ultrasound::AnalysisParams::followTolerance*), and each moves the followed depth by this fraction.
-constexpr double kFollowToleranceMm = 1.5;
-constexpr double kFollowToleranceFraction = 0.3;
-constexpr double kFollowGain = 0.3;
+constexpr double kFollowGain = 0.3;  // each frame's followed band moves the followed depth by this fraction
 
 }  // namespace
 
@@ -108,6 +104,7 @@ void ProbeSequence::start(double tS) {
     ijvRejections_ = 0;
     exclusionCount_ = 0;
     followDepthMm_.reset();
+    avoidDepthMm_.reset();
     bestScore_ = 0;
     firstHoldS_.reset();
     newest_.reset();
@@ -197,10 +194,8 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
             newest_ = in.image;
             lastUsableS_ = in.tS;
             // The followed vessel moves with the press and the breath: track its depth.
-            if (followDepthMm_ && image_->vessel &&
-                std::abs(image_->depthMm - *followDepthMm_) <=
-                    std::max(kFollowToleranceMm, kFollowToleranceFraction * image_->diameterMm)) {
-                *followDepthMm_ += kFollowGain * (image_->depthMm - *followDepthMm_);
+            if (followDepthMm_ && image_->followedDiameterMm) {
+                *followDepthMm_ += kFollowGain * (image_->followedDepthMm - *followDepthMm_);
             }
         }
     }

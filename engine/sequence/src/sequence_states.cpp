@@ -17,8 +17,10 @@ using detail::translated;
 constexpr log::Category kLog{"sequence"};
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-constexpr int kDiameterFrames = 5;          // frames whose median diameter the IJV test compares
-constexpr int kPressedFrames = 7;           // frames looked at under the press
+// The IJV test compares median diameters over about a heartbeat each (at 20 frames/s), before and under the
+// press: the artery's pulse (5-10% of its diameter) would otherwise weigh like its compression.
+constexpr int kDiameterFrames = 16;         // frames whose median diameter the IJV test compares
+constexpr int kPressedFrames = 18;          // frames looked at under the press
 constexpr double kSettleS = 0.3;            // after the press, before measuring
 constexpr double kTurnRadS = 10.0 * kDeg;   // rotation speed of moves that are not scans
 constexpr int kIntimaPasses = 3;            // y (onto the axis), z (alignment), y again (the intima)
@@ -32,7 +34,10 @@ constexpr double kScoreWindowMm = 0.15;   // y, last pass: the score is averaged
 constexpr double kCoarseMm = 0.25;        // y, first pass: stop this close to the lumen's widest
 constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
 constexpr double kMaxCrossMm = 15.0;  // or after this far across it
-constexpr int kMaxRecentres = 2;      // y: scans moved on towards a lumen still widening at the range's end
+constexpr int kMaxRecentres = 2;
+constexpr double kSameVeinDepthMm =
+    2.5;  // a vessel this close in depth to a rejected vein, there, is that vein      // y: scans moved on
+          // towards a lumen still widening at the range's end
 
 // The median of the first n values (n >= 1). A small insertion sort: std::sort on these few values trips
 // GCC 12's -Warray-bounds (a false positive) under the sanitizer build's optimisation.
@@ -86,11 +91,12 @@ double ProbeSequence::applyPartialContact() {
     return step;
 }
 
-bool ProbeSequence::excluded(double s) const {
+bool ProbeSequence::excluded(double s, double depthMm) const {
     for (int i = 0; i < exclusionCount_; ++i) {
-        const auto& [from, to] = exclusions_[static_cast<std::size_t>(i)];
+        const Exclusion& e = exclusions_[static_cast<std::size_t>(i)];
         const double marginS = params_.ijvExclusionMm / path_.mmPerUnit(s);
-        if (s >= from - marginS && s <= to + marginS) {
+        if (s >= e.from - marginS && s <= e.to + marginS &&
+            std::abs(depthMm - e.depthMm) < kSameVeinDepthMm) {
             return true;
         }
     }
@@ -219,6 +225,7 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
             // The IJV test judges this vessel, and the analysis follows it from here.
             if (newest_ && newest_->vessel && in.tS - newest_->frameS <= params_.maxResultAgeS) {
                 followDepthMm_ = newest_->depthMm;
+                testedDepthMm_ = newest_->depthMm;
             }
             enter(State::IjvTest, in.tS,
                   "clear longitudinal section, diameter %.1f mm at its widest, %.1f mm along the path",
@@ -233,7 +240,7 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
     (void)moveToward(pathPose(pathS_), 2.0 * params_.scanSpeedMmS, kTurnRadS);
     const bool usable = image_ && in.tS - phaseS_ > params_.maxResultAgeS;
     if (phase_ == Phase::Sweep && usable) {
-        if (image_->vessel && image_->clear && !excluded(pathS_)) {
+        if (image_->vessel && image_->clear && !excluded(pathS_, image_->depthMm)) {
             // A clear section: scan on across the vessel, recording its diameter, to press it at its widest.
             // The first clear frame is usually near the vessel's edge, where a collapsing vein's chord
             // changes least under the press. (Our addition: the paper presses where the section appeared.)
@@ -273,6 +280,12 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
     }
 }
 
+bool ProbeSequence::isFollowed(const ImageFeedback& f) const {
+    // The vessel shown is the followed one (the analysis prefers it), or nothing is followed.
+    return f.vessel &&
+           (!followDepthMm_ || (f.followedDiameterMm && std::abs(f.followedDepthMm - f.depthMm) < 0.5));
+}
+
 void ProbeSequence::runIjvTest(const SequenceInput& in) {
     applyPartialContact();
     switch (phase_) {
@@ -280,7 +293,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
         case Phase::Measure:
             if (image_) {
                 ++framesSeen_;
-                if (image_->vessel) {
+                if (isFollowed(*image_)) {
                     diameters_[static_cast<std::size_t>(diameterCount_++)] = image_->diameterMm;
                 }
             }
@@ -319,6 +332,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 }
                 setPhase(Phase::Settle);
                 diameterCount_ = 0;
+                unconfirmedCount_ = 0;
                 framesSeen_ = 0;
             }
             break;
@@ -326,13 +340,22 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
         case Phase::Settle:
             if (image_ && in.tS - phaseS_ > kSettleS) {
                 ++framesSeen_;
-                if (image_->vessel) {
+                if (isFollowed(*image_)) {
                     diameters_[static_cast<std::size_t>(diameterCount_++)] = image_->diameterMm;
+                } else {
+                    // Not a vessel under the press: a collapsed vein leaves no band there, or a sliver; an
+                    // artery whose wall band the flattened vein beside it darkens still leaves its lumen.
+                    // (The band's diameter is the analysis' first contour, before its growth: a little
+                    // smaller, so only used when no frame showed the vessel.)
+                    unconfirmed_[static_cast<std::size_t>(unconfirmedCount_++)] =
+                        followDepthMm_ ? image_->followedDiameterMm.value_or(0.0) : 0.0;
                 }
             }
             if (framesSeen_ >= kPressedFrames) {
                 const double after =
-                    diameterCount_ >= 2 ? median(diameters_, static_cast<std::size_t>(diameterCount_)) : 0.0;
+                    diameterCount_ >= 2 ? median(diameters_, static_cast<std::size_t>(diameterCount_))
+                    : unconfirmedCount_ ? median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_))
+                                        : 0.0;
                 ijvChange_ = diameterBeforeMm_ > 0.0 ? (diameterBeforeMm_ - after) / diameterBeforeMm_ : 1.0;
                 ijvAfterMm_ = after;
                 setPhase(Phase::Release);
@@ -344,13 +367,16 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                     ++ijvRejections_;
                     if (exclusionCount_ < static_cast<int>(exclusions_.size())) {
                         exclusions_[static_cast<std::size_t>(exclusionCount_++)] = {
-                            std::min(crossLoS_, crossHiS_), std::max(crossLoS_, crossHiS_)};
+                            .from = std::min(crossLoS_, crossHiS_),
+                            .to = std::max(crossLoS_, crossHiS_),
+                            .depthMm = followDepthMm_.value_or(testedDepthMm_)};
                     }
                     if (ijvRejections_ >= params_.maxIjvAttempts) {
                         retractFor(in.tS, "%d compressible vessels (IJV) and no CCA", ijvRejections_);
                         return;
                     }
                     ++scanEpoch_;
+                    avoidDepthMm_ = followDepthMm_.value_or(testedDepthMm_);
                     followDepthMm_.reset();
                     enter(
                         State::CcaSearch, in.tS,

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include <opencv2/imgproc.hpp>
 
@@ -37,6 +38,7 @@ constexpr float kShadow = 0.03F;  // what is left behind air or bone (reverberat
 // line shows only within about 0.4 mm of the artery's axis, as the seed paper reports.
 constexpr double kSpecularWidthRad = 0.0524;
 constexpr double kDeformationDepthMm = 12.0;  // the probe's indentation decays with this depth into tissue
+constexpr double kRigidMarginMm = 0.5;        // beyond the artery's adventitia, tissue moving with it
 constexpr double kTgcDbCmMhz = 0.65;     // TGC as a sonographer sets it: the middle of the attenuation range
 constexpr double kWhiteAmplitude = 3.0;  // envelope shown as white
 constexpr double kDisplayGamma = 1.8;    // the scanner's grey map over the log-compressed range
@@ -230,15 +232,36 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         frame_.planeAngleRad = std::asin(std::min(1.0, std::abs(yAxis.dot(u))));
     }
 
-    // Per row: depth, round-trip attenuation less TGC, gain, and the indentation's decay.
+    // Per row: depth, round-trip attenuation less TGC, gain, and the indentation's decay. The pressurised
+    // artery does not squash with the soft tissue around it: over its depth span the tissue moves rigidly
+    // (the decay holds its value from the span's top), so that the artery's own compression stays the
+    // anatomy's (ccaCompressedDiameterMm, a few percent); below it the decay resumes. The span is found on
+    // the centre beam, in image depth, by a few fixed-point steps of d = d_undeformed + indentation e^(-d/D).
     rowGain_.resize(static_cast<std::size_t>(h) * 2U);
     const double alphaNp = (s.attenuationDbCmMhz - kTgcDbCmMhz) * std::log(10.0) / 20.0;
     const double gain = std::pow(10.0, s.gainDb / 20.0);
+    const double rOuterMm = a.ccaLumenRadiusMm + a.imtMm + a.adventitiaMm + kRigidMarginMm;
+    // Where the centre beam passes the artery's axis (undeformed depth below the face).
+    const Eigen::Vector3d axisDir = a.ccaAxis.normalized();
+    const Eigen::Vector3d beamPerp = zAxis - zAxis.dot(axisDir) * axisDir;
+    const double beamDot = zAxis.dot(beamPerp);
+    const double ccaTopMm =
+        beamDot > 1e-6 ? (a.ccaCentre - faceCentre).dot(beamPerp) / beamDot - rOuterMm : -1.0;
+    double rigidFromMm = std::numeric_limits<double>::infinity();
+    if (ccaTopMm + frame_.indentationMm > 0.0) {  // below the undeformed skin (the face is ind below it)
+        rigidFromMm = ccaTopMm;
+        for (int k = 0; k < 6; ++k) {
+            rigidFromMm = ccaTopMm + frame_.indentationMm * std::exp(-rigidFromMm / kDeformationDepthMm);
+        }
+    }
+    const double rigidSpanMm = 2.0 * rOuterMm;
     for (int v = 0; v < h; ++v) {
         const double d = (v + 0.5) * dz;
         rowGain_[static_cast<std::size_t>(v)] =
             static_cast<float>(gain * std::exp(-alphaNp * 2.0 * (d / 10.0) * spec_.frequencyMhz));
-        rowGain_[static_cast<std::size_t>(h + v)] = static_cast<float>(std::exp(-d / kDeformationDepthMm));
+        const double decayDepth = d < rigidFromMm ? d : std::max(rigidFromMm, d - rigidSpanMm);
+        rowGain_[static_cast<std::size_t>(h + v)] =
+            static_cast<float>(std::exp(-decayDepth / kDeformationDepthMm));
     }
 
     const double r = a.neckRadiusMm;

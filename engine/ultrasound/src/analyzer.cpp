@@ -68,7 +68,7 @@ const FrameAnalysis& BModeAnalyzer::analyze(const cv::Mat& grey, std::optional<d
     r.spacingKnown = g.spacingKnown;
 
     detail::detectContact(g, params_, ws_->area.noiseFloor, ws_->contact, r.contact, r.partialContact);
-    detail::detectCca(g, params_, followDepthMm_, ws_->cca, r.cca);
+    detail::detectCca(g, params_, followDepthMm_, avoidDepthMm_, ws_->cca, r.cca);
     if (r.cca.cca && g.spacingKnown) {
         r.cca.diameterMm = r.cca.diameterPx * g.spacingMm;
     }

@@ -351,7 +351,7 @@ void smoothContour(const std::vector<int>& y, std::vector<float>& out, std::vect
 }  // namespace
 
 void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<double> followDepthMm,
-               CcaWorkspace& ws, CcaResult& out) {
+               std::optional<double> avoidDepthMm, CcaWorkspace& ws, CcaResult& out) {
     out.cca = false;
     out.clear = false;
     out.penalty = 0;
@@ -445,12 +445,24 @@ void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<do
         }
     }
     const int tolerance = std::max(1, n / 10);
+    const auto nearDepth = [&](const LumenCandidate& cand, double depthMm) {
+        const double offMm =
+            std::abs((static_cast<double>(cand.centre.y) - g.offset.y) * g.spacingMm - depthMm);
+        return offMm <= std::max(params.followToleranceMm,
+                                 params.followToleranceFraction * cand.diameterPx * g.spacingMm)
+                   ? std::optional<double>(offMm)
+                   : std::nullopt;
+    };
     double bestRatio = -1.0;
-    for (std::size_t c = 0; c < out.candidates.size(); ++c) {
-        const auto& cand = out.candidates[c];
-        if (cand.longitudinal && cand.penalty <= bestPenalty + tolerance && cand.wallRatio > bestRatio) {
-            bestRatio = cand.wallRatio;
-            chosen = static_cast<int>(c);
+    for (int pass = 0; pass < 2 && chosen < 0; ++pass) {  // the second pass takes an avoided one too
+        for (std::size_t c = 0; c < out.candidates.size(); ++c) {
+            const auto& cand = out.candidates[c];
+            const bool avoided = pass == 0 && avoidDepthMm && nearDepth(cand, *avoidDepthMm);
+            if (cand.longitudinal && !avoided && cand.penalty <= bestPenalty + tolerance &&
+                cand.wallRatio > bestRatio) {
+                bestRatio = cand.wallRatio;
+                chosen = static_cast<int>(c);
+            }
         }
     }
     // A followed vessel wins over the rule above: stacked vessels (the IJV above the CCA) can both look like
@@ -459,12 +471,9 @@ void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<do
         double nearest = std::numeric_limits<double>::infinity();
         for (std::size_t c = 0; c < out.candidates.size(); ++c) {
             const auto& cand = out.candidates[c];
-            const double offMm =
-                std::abs((static_cast<double>(cand.centre.y) - g.offset.y) * g.spacingMm - *followDepthMm);
-            const double withinMm = std::max(params.followToleranceMm,
-                                             params.followToleranceFraction * cand.diameterPx * g.spacingMm);
-            if (cand.longitudinal && offMm <= withinMm && offMm < nearest) {
-                nearest = offMm;
+            if (const auto offMm = nearDepth(cand, *followDepthMm);
+                cand.longitudinal && offMm && *offMm < nearest) {
+                nearest = *offMm;
                 chosen = static_cast<int>(c);
             }
         }

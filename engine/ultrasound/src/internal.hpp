@@ -145,8 +145,9 @@ inline void accumulate(const unsigned char* __restrict row, int n, float* __rest
 ImageArea detectImageArea(const cv::Mat& grey, const AnalysisParams& params, AreaWorkspace& ws);
 /// `followDepthMm`: prefer the valid lumen centred nearest this depth below the area's top (a vessel the
 /// caller has identified), where one lies close enough to it.
+/// `avoidDepthMm`: pass over a valid lumen there while another one is valid (a vein already rejected).
 void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<double> followDepthMm,
-               CcaWorkspace& ws, CcaResult& out);
+               std::optional<double> avoidDepthMm, CcaWorkspace& ws, CcaResult& out);
 void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorkspace& cca,
                 const CcaResult& result, bool farWall, WallWorkspace& ws, WallLayers& out);
 void detectContact(const Geometry& g, const AnalysisParams& params, int noiseFloor, ContactWorkspace& ws,

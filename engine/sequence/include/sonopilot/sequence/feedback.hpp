@@ -10,6 +10,17 @@
 
 namespace sonopilot::sequence {
 
+/// What the sequence tells the analysis about the frames to come (it crosses back from the control thread).
+struct AnalysisCue {
+    std::uint32_t scanEpoch = 0;  ///< the partial-CCA locus restarts when it changes
+    /// The identified CCA's depth below the face (mm), once the IJV test has passed it: the analysis follows
+    /// that vessel rather than another one in the same frame.
+    std::optional<double> followDepthMm;
+    /// The depth of the last vein the IJV test rejected: the analysis passes over it where another vessel
+    /// shows.
+    std::optional<double> avoidDepthMm;
+};
+
 struct ImageFeedback {
     std::uint64_t frameIndex = 0;
     double frameS = 0.0;     ///< the source's time stamp of the frame
@@ -32,22 +43,19 @@ struct ImageFeedback {
     /// with x sin t, so c = -4 sin^2 t, whatever the plane's offset. Near 0 when aligned; none without
     /// enough columns.
     std::optional<double> chordCurvature;
+    /// The dark band nearest the cue's followed depth (within the analysis' follow tolerance), whether or
+    /// not it passed as a vessel: a followed artery whose wall band the vein beside it darkens still shows
+    /// here, a collapsed vein does not (or as a sliver). None when nothing was followed or nothing is there.
+    std::optional<double> followedDiameterMm;
+    double followedDepthMm = 0.0;
     bool partialCca = false;      ///< a wide locus of a small dark zone during this scan
     std::uint32_t scanEpoch = 0;  ///< the scan the partial-CCA locus belongs to
-};
-
-/// What the sequence tells the analysis about the frames to come (it crosses back from the control thread).
-struct AnalysisCue {
-    std::uint32_t scanEpoch = 0;  ///< the partial-CCA locus restarts when it changes
-    /// The identified CCA's depth below the face (mm), once the IJV test has passed it: the analysis follows
-    /// that vessel rather than another one in the same frame.
-    std::optional<double> followDepthMm;
 };
 
 /// Condenses one analysis. `spacingMm` is the working spacing of the analysis.
 [[nodiscard]] ImageFeedback feedbackFrom(const ultrasound::FrameAnalysis& analysis,
                                          const ultrasound::PartialCcaResult& partial,
                                          std::uint64_t frameIndex, double frameS, double analysedS,
-                                         std::uint32_t scanEpoch);
+                                         const AnalysisCue& cue);
 
 }  // namespace sonopilot::sequence

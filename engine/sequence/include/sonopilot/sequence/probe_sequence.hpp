@@ -88,6 +88,8 @@ public:
     /// The depth (mm below the face) of the vessel the analysis should follow: the one the IJV test is
     /// judging, then the identified CCA; none while searching.
     [[nodiscard]] std::optional<double> followDepthMm() const noexcept { return followDepthMm_; }
+    /// The depth of the last rejected vein, which the analysis passes over while searching.
+    [[nodiscard]] std::optional<double> avoidDepthMm() const noexcept { return avoidDepthMm_; }
     /// Why the sequence left its last state (the newest transition's reason).
     [[nodiscard]] const char* lastReason() const noexcept;
 
@@ -125,6 +127,8 @@ private:
     void runSurfacePath(const SequenceInput& in, SequenceOutput& out);
     void runCcaSearch(const SequenceInput& in);
     void runIjvTest(const SequenceInput& in);
+    /// Whether the frame shows the followed vessel (or any vessel, with none followed).
+    [[nodiscard]] bool isFollowed(const ImageFeedback& f) const;
     void runIntimaSearch(const SequenceInput& in);
     void runHolding(const SequenceInput& in);
     void runRetract(const SequenceInput& in);
@@ -132,7 +136,7 @@ private:
     double applyPartialContact();
     void setPhase(Phase phase);
     [[nodiscard]] Eigen::Isometry3d pathPose(double s) const;
-    [[nodiscard]] bool excluded(double s) const;
+    [[nodiscard]] bool excluded(double s, double depthMm) const;
 
     SequenceParams params_;
     State state_ = State::Idle;
@@ -178,8 +182,14 @@ private:
     int anglesTried_ = 0;
     double yawRad_ = 0.0;
     std::uint32_t scanEpoch_ = 0;
-    /// Path parameter spans of rejected IJVs (as seen crossing them), not searched again (with a margin).
-    std::array<std::pair<double, double>, 8> exclusions_{};
+    /// Rejected IJVs: the path parameter span over which each was seen crossing it, and its depth. A vessel
+    /// there at that depth is not tested again (a deeper one below it may be).
+    struct Exclusion {
+        double from = 0.0;
+        double to = 0.0;
+        double depthMm = 0.0;
+    };
+    std::array<Exclusion, 8> exclusions_{};
     int exclusionCount_ = 0;
     int ijvRejections_ = 0;
     double crossFromS_ = 0.0;  ///< where the vessel was first seen clear
@@ -187,9 +197,13 @@ private:
     double crossHiS_ = 0.0;
     double crossDiameterMm_ = 0.0;
     std::optional<double> followDepthMm_;
+    std::optional<double> avoidDepthMm_;
+    double testedDepthMm_ = 0.0;  ///< of the vessel the IJV test judges
     // IJV test
-    std::array<double, 8> diameters_{};
+    std::array<double, 24> diameters_{};
     int diameterCount_ = 0;
+    std::array<double, 24> unconfirmed_{};  ///< under the press: the followed band where no vessel showed
+    int unconfirmedCount_ = 0;
     int framesSeen_ = 0;
     double diameterBeforeMm_ = 0.0;
     // Intima search and hold

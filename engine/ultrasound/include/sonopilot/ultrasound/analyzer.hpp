@@ -32,6 +32,9 @@ public:
     /// image area's top (within `follow_tolerance_mm`, or a fraction of its diameter); nullopt: the usual
     /// choice. Only with a known spacing.
     void setFollowDepth(std::optional<double> depthMm) noexcept { followDepthMm_ = depthMm; }
+    /// Pass over a valid lumen at this depth (same tolerance) while another is valid: a vessel the caller has
+    /// rejected (the IJV above the CCA). nullopt: none.
+    void setAvoidDepth(std::optional<double> depthMm) noexcept { avoidDepthMm_ = depthMm; }
     /// Forget the previous frame (a new stream), so the next contact difference is not against a stale frame.
     void resetStream();
 
@@ -46,6 +49,7 @@ private:
     AnalysisParams params_;
     std::optional<cv::Rect> fixedArea_;
     std::optional<double> followDepthMm_;
+    std::optional<double> avoidDepthMm_;
     FrameAnalysis result_;
     std::unique_ptr<detail::Workspace> ws_;
 };
