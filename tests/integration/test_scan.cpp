@@ -4,6 +4,7 @@
 
 #include <QtTest>
 #include <mutex>
+#include <optional>
 
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/log.hpp"
@@ -83,6 +84,39 @@ private slots:
         // The modelled 20 ms of acquisition and analysis, plus at most a control cycle (0.1 ms bins).
         QVERIFY2(r.latency.quantile(0.5) >= 19.9 && r.latency.quantile(0.99) < 26.0,
                  qPrintable(QString::number(r.latency.quantile(0.5))));
+    }
+
+    // Recovery: the patient turns the head during the hold (a rotation about the neck's axis and a shift, as
+    // the hard cohort draws them); the sequence loses the intima, searches again, and holds again.
+    void aHeadTurnDuringTheHoldIsRecovered() {
+        sim::Subject s = typicalSubject();
+        const runtime::ScanReport first = runtime::runScan(s, withRobot("sim"));
+        QVERIFY2(first.success && first.timeToHoldS, first.toJson().dump().c_str());
+        const double turnS = *first.timeToHoldS + 4.0;
+        s.motion.events.push_back(
+            {.tS = turnS, .translationMm = {-1.5, 0.0, -0.5}, .rotationDeg = {0.0, 4.0, 0.0}});
+        const runtime::ScanReport r = runtime::runScan(s, withRobot("sim"));
+        qInfo("%s", r.toJson().dump().c_str());
+        // When each state was entered, from the start.
+        double at = 0.0;
+        std::optional<double> lostS;
+        std::optional<double> heldAgainS;
+        for (const auto& [name, seconds] : r.states) {
+            if (at >= turnS && !lostS && name != "holding") {
+                lostS = at;
+            }
+            if (lostS && !heldAgainS && name == "holding") {
+                heldAgainS = at;
+            }
+            at += seconds;
+        }
+        QVERIFY2(lostS, "the head turn should have cost the hold");
+        QVERIFY2(heldAgainS, qPrintable(QString::fromStdString(r.toJson()["states"].dump())));
+        const double recoveryS = *heldAgainS - turnS;
+        qInfo("head turn at %.1f s, hold lost at %.1f s, held again %.1f s after the turn", turnS, *lostS,
+              recoveryS);
+        QVERIFY2(recoveryS <= 15.0, qPrintable(QString("recovered in %1 s").arg(recoveryS)));
+        QVERIFY(r.success);
     }
 
     void faultsMidScanEndSafely_data() {
@@ -187,7 +221,8 @@ private slots:
     void aDefaultCohortStaysInsideTheLimits() {
         // Every run of a small default cohort: no command the limiter had to reject, the contact force under
         // its limit. The success rate is reported (the target is 95% on 30 subjects; see
-        // docs/sequence.md for where it stands), and must not fall below what it reaches now (9 of these 10).
+        // docs/sequence.md for where it stands), and must stay within one of what it reaches now (9 of these
+        // 10).
         const auto subjects = sim::drawCohort(10, 1, false);
         const auto reports = runtime::runScans(subjects, withRobot("sim"), {}, 2);
         const double limitN = motion::defaultLimits(motion::Mechanism::Ups).maxForceN;
@@ -202,7 +237,7 @@ private slots:
             lines.push_back(r.toJson());
         }
         qInfo("%s", runtime::summarise(lines).dump().c_str());
-        QVERIFY2(success >= 7, qPrintable(QString::number(success)));
+        QVERIFY2(success >= 8, qPrintable(QString::number(success)));
     }
 };
 

@@ -97,8 +97,9 @@ void addSequenceKeys(Schema& s) {
                  "Hold while the intima score stays at or above this fraction of the best (paper: 50%)."));
     s.add(integer("sequence.max_intima_attempts", 3, 1, 10,
                   "Intima search: sweeps without success before the CCA search runs again."));
-    s.add(integer("sequence.hold_low_frames", 3, 1, 50,
-                  "Hold: consecutive frames below the hold fraction that restart the intima search."));
+    s.add(integer("sequence.hold_low_frames", 30, 1, 200,
+                  "Hold: consecutive frames below the hold fraction that restart the intima search (about "
+                  "1.5 s at 20 frames/s: longer than a breath's dip, shorter than a head turn's loss)."));
     s.add(integer("sequence.lost_cca_frames", 10, 1, 200,
                   "Hold: consecutive frames without the CCA that restart the CCA search."));
     s.add(number("sequence.max_result_age_ms", 250.0, 20.0, 2000.0,

@@ -35,6 +35,10 @@ constexpr double kCoarseMm = 0.25;        // y, first pass: stop this close to t
 constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
 constexpr double kMaxCrossMm = 15.0;  // or after this far across it
 constexpr int kMaxRecentres = 2;
+constexpr std::size_t kMinHeldCurvatures = 5;  // hold: frames of chord curvature that judge the alignment
+// hold: aligned while the curvature's median stays above -4 k sin^2(3 deg) (k, see LumenProfile)
+constexpr double kAlignedCurvature = 4.0 * 0.75 * 0.0523 * 0.0523;
+constexpr double kMinScoreRise = 0.1;  // hold: the peak must stand this far above the floor to use it
 constexpr double kSameVeinDepthMm =
     2.5;  // a vessel this close in depth to a rejected vein, there, is that vein      // y: scans moved on
           // towards a lumen still widening at the range's end
@@ -256,6 +260,9 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
         if (image_ && image_->frameS >= phaseS_) {
             profile_.add(sampleAt(pathS_, *image_, 0));
             lostFrames_ = image_->vessel ? 0 : lostFrames_ + 1;
+            if (image_->vessel && image_->chordCurvature) {
+                heldCurvature_[heldCurvatureWrites_++ % heldCurvature_.size()] = *image_->chordCurvature;
+            }
         }
         const double crossedMm = std::abs(pathS_ - crossFromS_) * path_.mmPerUnit(pathS_);
         if (lostFrames_ >= kCrossLostFrames || crossedMm >= kMaxCrossMm || pathS_ == endS) {
@@ -397,14 +404,28 @@ void ProbeSequence::beginIntimaSearch(double tS) {
     axis_ = Axis::Y;
     recentred_ = 0;
     intimaPass_ = 0;
+    // Back from the hold with the array still aligned (the chord's curvature over the last frames held): the
+    // artery moved across, not round (a head turn about the neck's axis, a swallow), and only the last y pass
+    // is run again. (Our shortcut; the paper reruns its whole step 6.)
+    const bool fromHold = state_ == State::Holding;
+    const std::size_t held = std::min(heldCurvatureWrites_, heldCurvature_.size());
+    const bool aligned =
+        fromHold && held >= kMinHeldCurvatures && median(heldCurvature_, held) > -kAlignedCurvature;
+    if (aligned) {
+        intimaPass_ = kIntimaPasses - 1;
+    }
+    heldCurvatureWrites_ = 0;
     centre_ = cmd_;
     sweepPos_ = 0.0;
     sweepMax_ = 0;
     intimaAttempts_ = 0;
     bestScore_ = 0;
+    scoreFloor_ = 0.0;
     if (state_ == State::IjvTest) {
         enter(State::IntimaSearch, tS, "CCA: diameter %.1f -> %.1f mm (%.0f%%) under the press",
               diameterBeforeMm_, ijvAfterMm_, 100.0 * ijvChange_);
+    } else if (aligned) {
+        enter(State::IntimaSearch, tS, "intima score low; still aligned: searching across the artery only");
     } else {
         enter(State::IntimaSearch, tS, "searching the intima");
     }
@@ -492,6 +513,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 if (const auto best = profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kScoreNearMm);
                     y && finalPass && best) {
                     peakAt_ = best->pos;
+                    scoreFloor_ = best->typical;
                 }
                 sweepMax_ = profile_.bestScoreNear(peakAt_, finalPass ? kOnAxisMm : kScoreNearMm);
                 setPhase(Phase::Return);
@@ -561,7 +583,16 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
         return;
     }
     lostFrames_ = image_->vessel ? 0 : lostFrames_ + 1;
-    const bool low = image_->vessel && image_->intimaScore < params_.holdFraction * bestScore_;
+    if (image_->vessel && image_->chordCurvature) {
+        heldCurvature_[heldCurvatureWrites_++ % heldCurvature_.size()] = *image_->chordCurvature;
+    }
+    // The paper's rule, hold while the score stays at or above half its maximum, on the score above its
+    // floor: our score does not fall to nothing where the intima does not show (the far wall's plain echo
+    // still scores; the last pass's median, mostly off the axis, is that floor), and half the raw maximum
+    // lies about there, millimetres off the axis.
+    const double floor = bestScore_ > scoreFloor_ + kMinScoreRise * bestScore_ ? scoreFloor_ : 0.0;
+    const bool low =
+        image_->vessel && image_->intimaScore - floor < params_.holdFraction * (bestScore_ - floor);
     lowFrames_ = low ? lowFrames_ + 1 : (image_->vessel ? 0 : lowFrames_);
     if (lostFrames_ >= params_.lostCcaFrames) {
         anglesTried_ = 0;

@@ -39,7 +39,7 @@ struct SequenceParams {
     double intimaStopFraction = 0.8;  ///< stop on the way back at this fraction of the best score
     double holdFraction = 0.5;        ///< hold while the score stays at or above this fraction
     int maxIntimaAttempts = 3;
-    int holdLowFrames = 3;   ///< consecutive frames below the hold fraction that restart the intima search
+    int holdLowFrames = 30;  ///< consecutive frames below the hold fraction that restart the intima search
     int lostCcaFrames = 10;  ///< consecutive frames without the CCA that restart the CCA search
     // Feedback freshness, timeouts, stop
     double maxResultAgeS = 0.25;    ///< older analysis results are not used

@@ -220,6 +220,9 @@ private:
     std::array<int, 3> recent_{};  ///< the intima search's last metric values, for their median
     std::size_t recentCount_ = 0;
     int bestScore_ = 0;
+    double scoreFloor_ = 0.0;                 ///< the intima score off the axis (the last pass's median)
+    std::array<double, 15> heldCurvature_{};  ///< the chord curvature of the frames held (a ring)
+    std::size_t heldCurvatureWrites_ = 0;
     int lowFrames_ = 0;
     int lostFrames_ = 0;
     std::optional<double> firstHoldS_;
