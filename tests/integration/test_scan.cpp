@@ -119,6 +119,17 @@ private slots:
         QVERIFY(r.success);
     }
 
+    // A subject whose default Start pose lies outside the robot's limits (a turned neck): the operator's
+    // placement moves within the paper's ranges until the limiter accepts it, and the sequence starts.
+    void anUnreachableStartPoseIsMovedWithinThePapersRanges() {
+        const sim::Subject s = sim::drawCohort(20, 1, true)[7];
+        runtime::ScanOptions options;
+        options.stopAfterS = 3.0;
+        const runtime::ScanReport r = runtime::runScan(s, withRobot("sim"), options);
+        QVERIFY2(r.outcome == "stopped", r.toJson().dump().c_str());
+        QCOMPARE(r.limiterRejections, 0U);
+    }
+
     void faultsMidScanEndSafely_data() {
         QTest::addColumn<QString>("fault");
         QTest::addColumn<QString>("backend");

@@ -34,12 +34,15 @@ struct Script {
 
     explicit Script(SequenceParams p = {}) : seq(p) {}
 
+    std::optional<double> forceN;  ///< the robot's measured contact force, where it measures one
+
     SequenceOutput cycle(std::optional<ImageFeedback> image = std::nullopt, bool ready = true,
                          bool faulted = false, bool manual = false) {
         t += kCycleS;
         SequenceInput in{
             .tS = t, .setpoint = setpoint, .robotReady = ready, .robotFaulted = faulted, .manual = manual};
         in.image = image;
+        in.forceN = forceN;
         last = seq.cycle(in);
         if (last.target) {
             setpoint = *last.target;
@@ -248,6 +251,10 @@ private slots:
         config::Config press;
         press.set("safety.max_force_n=8");  // below the IJV press's force cap
         QVERIFY_THROWS_EXCEPTION(ConfigError, (void)sequenceParamsFromConfig(press));
+        config::Config touch;
+        touch.set("sequence.contact_force_n=9.5");  // above the press's cap: contact would never be found
+        QVERIFY_THROWS_EXCEPTION(ConfigError, (void)sequenceParamsFromConfig(touch));
+        QCOMPARE(p.holdLowFrames, 30);
     }
 
     void startIsRefusedWhileTheRobotIsNotReady() {
@@ -279,6 +286,27 @@ private slots:
         s.run(1.0, true);
         QCOMPARE(s.seq.state(), State::SurfacePath);
         QCOMPARE(s.seq.transitions().back().to, State::SurfacePath);
+    }
+
+    void aContactForceSaysContactWhereTheImageDoesNot_data() {
+        QTest::addColumn<double>("forceN");
+        QTest::addColumn<bool>("contact");
+        QTest::newRow("no force measured") << -1.0 << false;
+        QTest::newRow("a light touch") << 0.5 * SequenceParams{}.contactForceN << false;
+        QTest::newRow("the contact force") << SequenceParams{}.contactForceN << true;
+    }
+    void aContactForceSaysContactWhereTheImageDoesNot() {
+        // A dim image that never shows tissue: only the force can say contact.
+        QFETCH(double, forceN);
+        QFETCH(bool, contact);
+        Script s;
+        s.seq.start(s.t);
+        s.run(0.5, false);
+        if (forceN >= 0.0) {
+            s.forceN = forceN;
+        }
+        s.run(1.0, false);
+        QCOMPARE(s.seq.state(), contact ? State::SurfacePath : State::Contact);
     }
 
     void stopRetractsToTheSafeHeight() {

@@ -79,6 +79,10 @@ void addSequenceKeys(Schema& s) {
         number("sequence.max_press_force_n", 9.0, 1.0, 20.0,
                "The sequence presses no harder: the IJV press stops here, and any state backs off while the "
                "force is above it (the patient moving into the probe). Below safety.max_force_n."));
+    s.add(
+        number("sequence.contact_force_n", 2.0, 0.2, 20.0,
+               "Contact and surface path: a contact force this high also says skin contact, where the image "
+               "does not (a dim image, gel missing). Below sequence.max_press_force_n."));
     s.add(number("sequence.ijv_change_threshold", 0.3, 0.05, 0.9,
                  "IJV test: relative diameter change under the press that marks the IJV."));
     s.add(integer(

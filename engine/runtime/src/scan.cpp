@@ -11,6 +11,7 @@
 
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/errors.hpp"
+#include "sonopilot/core/log.hpp"
 #include "sonopilot/devices/canopen_master.hpp"
 #include "sonopilot/devices/simulated_can_bus.hpp"
 #include "sonopilot/devices/simulated_drives.hpp"
@@ -21,6 +22,8 @@
 
 namespace sonopilot::runtime {
 namespace {
+
+constexpr log::Category kLog{"scan"};
 
 constexpr double kEnableWithinS = 2.0;   // the drives must be following by then
 constexpr std::size_t kScoreFrames = 5;  // the held score is the median of the last frames
@@ -124,6 +127,38 @@ double lastEventS(const sim::Subject& s) {
         last = std::max(last, e.tS);
     }
     return last;
+}
+
+// Where the operator sets the probe for Start: the default placement (15 mm lateral, 12 mm above the skin),
+// or, where that pose lies outside the robot's limits (a small or turned neck tilts the skin's normal there
+// beyond the tilt cone), the nearest one within the seed paper's ranges (10-20 mm lateral, 5-20 mm above)
+// that the limiter accepts, as an operator would move it until the console accepts it.
+sim::Placement startPlacement(const sim::Subject& subject, const motion::Geometry& geometry,
+                              const motion::SafetyLimits& limits) {
+    const sim::Placement preferred;
+    motion::SafetyLimiter check(motion::Kinematics(geometry), limits);
+    constexpr std::array<double, 5> kLateralsMm{15.0, 12.0, 18.0, 10.0, 20.0};
+    constexpr std::array<double, 5> kHeightsMm{12.0, 8.0, 16.0, 5.0, 20.0};
+    for (const double lateral : kLateralsMm) {
+        for (const double height : kHeightsMm) {
+            sim::Placement p = preferred;
+            p.startLateralMm = lateral;
+            p.startHeightMm = height;
+            const sim::VirtualPatient patient(subject, geometry, p);
+            if (check.reset(patient.inBase(sim::probeOverCca(subject, lateral, height)), 0.0)) {
+                if (lateral != preferred.startLateralMm || height != preferred.startHeightMm) {
+                    kLog.log(
+                        log::Level::Info,
+                        "%s: the Start pose %.0f mm lateral, %.0f mm above is outside the robot's limits; "
+                        "starting %.0f mm lateral, %.0f mm above",
+                        subject.id.c_str(), preferred.startLateralMm, preferred.startHeightMm, lateral,
+                        height);
+                }
+                return p;
+            }
+        }
+    }
+    return preferred;  // none: the sequence refuses Start, and the run says so
 }
 
 bool finished(sequence::State state) {
@@ -339,11 +374,12 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
 ScanRig::ScanRig(const sim::Subject& subject, const config::Config& config, const ScanOptions& options,
                  Clock& clock, bool realtime) {
     const motion::Geometry geometry = motion::geometryFromConfig(config);
-    patient_ = std::make_shared<sim::VirtualPatient>(subject, geometry);
+    limits_ = motion::limitsFromConfig(config, geometry.mechanism);
+    patient_ =
+        std::make_shared<sim::VirtualPatient>(subject, geometry, startPlacement(subject, geometry, limits_));
     robot_ = std::make_unique<sim::CoupledRobot>(simulatedDrives(config, patient_->startJoints()), patient_);
     source_ = std::make_unique<sim::SimUltrasoundSource>(subject, options.fps, sim::ProbeSpec{}, &clock);
     source_->followRobot(patient_);
-    limits_ = motion::limitsFromConfig(config, geometry.mechanism);
     limiter_ = std::make_unique<motion::SafetyLimiter>(motion::Kinematics(geometry), limits_);
     pilot_ = std::make_unique<SequencePilot>(sequence::sequenceParamsFromConfig(config));
     ControlSettings control = controlSettingsFromConfig(config);

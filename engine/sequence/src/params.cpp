@@ -24,6 +24,7 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.maxSearchAngles = i("sequence.max_search_angles");
     p.ijvPressMm = n("sequence.ijv_press_mm");
     p.maxPressForceN = n("sequence.max_press_force_n");
+    p.contactForceN = n("sequence.contact_force_n");
     p.ijvChangeThreshold = n("sequence.ijv_change_threshold");
     p.maxIjvAttempts = i("sequence.max_ijv_attempts");
     p.ijvExclusionMm = n("sequence.ijv_exclusion_mm");
@@ -52,6 +53,11 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
         throw ConfigError("sequence.max_press_force_n", std::to_string(p.maxPressForceN),
                           "below safety.max_force_n (" + std::to_string(c.getNumber("safety.max_force_n")) +
                               "), or the IJV press runs into the limiter",
+                          "effective configuration");
+    }
+    if (p.contactForceN >= p.maxPressForceN) {
+        throw ConfigError("sequence.contact_force_n", std::to_string(p.contactForceN),
+                          "below sequence.max_press_force_n (" + std::to_string(p.maxPressForceN) + ")",
                           "effective configuration");
     }
     if (p.streamTimeoutS <= p.maxResultAgeS) {

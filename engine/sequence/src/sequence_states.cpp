@@ -112,13 +112,20 @@ Eigen::Isometry3d ProbeSequence::pathPose(double s) const {
     return rotated(rotated(pressed, Eigen::Vector3d::UnitZ(), yawRad_), Eigen::Vector3d::UnitY(), tiltRad_);
 }
 
+bool ProbeSequence::touchedSkin(const SequenceInput& in) const {
+    // The image says so (eq. 4, or tissue in view), as in the paper; or, where the robot measures a force,
+    // the force does: a dim image (low gain, deep tissue) may never show contact while the probe presses on.
+    return (image_ && (image_->contactEvent || image_->tissueVisible)) ||
+           (in.forceN && *in.forceN >= params_.contactForceN);
+}
+
 void ProbeSequence::runContact(const SequenceInput& in, SequenceOutput& out) {
     if (phase_ == Phase::None || phase_ == Phase::Down) {
         phase_ = Phase::Down;
         const double step = params_.approachSpeedMmS * dtS_;
         cmd_ = translated(cmd_, {0.0, 0.0, step});
         travelMm_ += step;
-        if (image_ && (image_->contactEvent || image_->tissueVisible)) {
+        if (touchedSkin(in)) {
             const double travelled = travelMm_;
             onContactFound(in.tS, out);
             path_.clear();
@@ -159,7 +166,7 @@ void ProbeSequence::runSurfacePath(const SequenceInput& in, SequenceOutput& out)
             const double step = params_.approachSpeedMmS * dtS_;
             cmd_ = translated(cmd_, {0.0, 0.0, step});
             travelMm_ += step;
-            if (image_ && (image_->contactEvent || image_->tissueVisible)) {
+            if (touchedSkin(in)) {
                 onContactFound(in.tS, out);
                 // d: how far down the skin was from the top of the step; e = k (d - b) about probe x,
                 // signed so that the beam turns to the surface's new normal.

@@ -123,6 +123,8 @@ private:
     void beginIntimaSearch(double tS);
     void resumeFromImage(double tS);
 
+    /// Skin contact: the image's, or the force's where the robot measures one.
+    [[nodiscard]] bool touchedSkin(const SequenceInput& in) const;
     void runContact(const SequenceInput& in, SequenceOutput& out);
     void runSurfacePath(const SequenceInput& in, SequenceOutput& out);
     void runCcaSearch(const SequenceInput& in);
