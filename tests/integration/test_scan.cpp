@@ -1,6 +1,7 @@
 // The autonomous sequence in closed loop on the virtual patient, headless: a subject scanned from Start to a
 // held intima image within the limits; the safe reaction, and its log line, to each fault injected mid-scan;
-// and a small default cohort, every run of which stays inside the safety limits.
+// a head turn during the hold, recovered; a Start pose out of reach, moved; and the 30-subject default cohort,
+// held at 95% or better, every run of which stays inside the safety limits.
 
 #include <QtTest>
 #include <mutex>
@@ -229,26 +230,24 @@ private slots:
         QVERIFY2(r.latency.quantile(0.5) < 50.0, qPrintable(QString::number(r.latency.quantile(0.5))));
     }
 
-    void aDefaultCohortStaysInsideTheLimits() {
-        // Every run of a small default cohort: no command the limiter had to reject, the contact force under
-        // its limit. The success rate is reported (the target is 95% on 30 subjects; see
-        // docs/sequence.md for where it stands), and must stay within one of what it reaches now (9 of these
-        // 10).
-        const auto subjects = sim::drawCohort(10, 1, false);
-        const auto reports = runtime::runScans(subjects, withRobot("sim"), {}, 2);
+    // The cohort test: a default 30-subject cohort headless, in the default configuration (the
+    // CANopen drive simulator), at least 95% success, and every run inside the safety limits (no command the
+    // limiter had to reject, the contact force under its limit).
+    void aDefaultCohortIsHeldWithinTheLimits() {
+        const auto subjects = sim::drawCohort(30, 1, false);
+        const auto reports = runtime::runScans(subjects, config::Config{}, {}, 2);
         const double limitN = motion::defaultLimits(motion::Mechanism::Ups).maxForceN;
         int success = 0;
+        std::vector<nlohmann::json> lines;
         for (const auto& r : reports) {
             QCOMPARE(r.limiterRejections, 0U);
             QVERIFY2(r.maxForceN < limitN, r.toJson().dump().c_str());
             success += r.success ? 1 : 0;
-        }
-        std::vector<nlohmann::json> lines;
-        for (const auto& r : reports) {
             lines.push_back(r.toJson());
         }
         qInfo("%s", runtime::summarise(lines).dump().c_str());
-        QVERIFY2(success >= 8, qPrintable(QString::number(success)));
+        QCOMPARE(reports.size(), std::size_t{30});
+        QVERIFY2(success >= 29, qPrintable(QString("%1 of 30").arg(success)));  // 95% of 30 is 28.5
     }
 };
 
