@@ -1,7 +1,7 @@
 // The autonomous sequence in closed loop on the virtual patient, headless: a subject scanned from Start to a
 // held intima image within the limits; the safe reaction, and its log line, to each fault injected mid-scan;
-// a head turn during the hold, recovered; a Start pose out of reach, moved; and the 30-subject default cohort,
-// held at 95% or better, every run of which stays inside the safety limits.
+// a head turn during the hold, recovered; a Start pose out of reach, moved; and the 30-subject default
+// cohort, held at 95% or better, every run of which stays inside the safety limits.
 
 #include <QtTest>
 #include <mutex>
