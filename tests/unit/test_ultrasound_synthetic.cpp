@@ -123,20 +123,23 @@ private slots:
         QTest::addColumn<double>("followMm");  // < 0: none
         QTest::addColumn<double>("avoidMm");   // < 0: none
         QTest::addColumn<bool>("expectIjv");
+        QTest::addColumn<bool>("bandAtFollowed");  // a band lies at the followed depth (and is chosen)
         const SyntheticSpec spec;
         const double ijvMm = spec.depthMm - spec.diameterMm / 2.0 - 4.0;
-        QTest::newRow("nothing followed: the artery") << -1.0 << -1.0 << false;
-        QTest::newRow("the IJV followed") << ijvMm + 0.8 << -1.0 << true;
-        QTest::newRow("the CCA followed") << spec.depthMm - 1.0 << -1.0 << false;
-        QTest::newRow("followed depth between them: the usual choice") << ijvMm + 3.5 << -1.0 << false;
-        QTest::newRow("the CCA avoided: the other one") << -1.0 << spec.depthMm + 0.5 << true;
-        QTest::newRow("the IJV avoided: the CCA") << -1.0 << ijvMm << false;
-        QTest::newRow("following wins over avoiding") << spec.depthMm << spec.depthMm << false;
+        QTest::newRow("nothing followed: the artery") << -1.0 << -1.0 << false << false;
+        QTest::newRow("the IJV followed") << ijvMm + 0.8 << -1.0 << true << true;
+        QTest::newRow("the CCA followed") << spec.depthMm - 1.0 << -1.0 << false << true;
+        QTest::newRow("followed depth between them: the usual choice")
+            << ijvMm + 3.5 << -1.0 << false << false;
+        QTest::newRow("the CCA avoided: the other one") << -1.0 << spec.depthMm + 0.5 << true << false;
+        QTest::newRow("the IJV avoided: the CCA") << -1.0 << ijvMm << false << false;
+        QTest::newRow("following wins over avoiding") << spec.depthMm << spec.depthMm << false << true;
     }
     void followedVesselIsChosen() {
         QFETCH(double, followMm);
         QFETCH(double, avoidMm);
         QFETCH(bool, expectIjv);
+        QFETCH(bool, bandAtFollowed);
         SyntheticSpec spec;
         spec.ijvAbove = true;
         const auto frame = makeFrame(spec);
@@ -150,6 +153,12 @@ private slots:
         const double ijvMm = spec.depthMm - spec.diameterMm / 2.0 - 4.0;
         const double expectedMm = expectIjv ? ijvMm : spec.depthMm;
         QVERIFY2(std::abs(chosenMm - expectedMm) < 0.6, qPrintable(QString("chose %1 mm").arg(chosenMm)));
+        // The band at the followed depth is reported, and is the chosen one where it was followed to a
+        // vessel.
+        QCOMPARE(a.cca.followed.has_value(), bandAtFollowed);
+        if (bandAtFollowed) {
+            QCOMPARE(*a.cca.followed, std::size_t{0});
+        }
     }
 
     void gainAndSpeckleDoNotChangeTheDetection_data() {

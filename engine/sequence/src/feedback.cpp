@@ -3,11 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <limits>
 
 #include <Eigen/Dense>
-
-#include "sonopilot/ultrasound/params.hpp"
 
 namespace sonopilot::sequence {
 namespace {
@@ -74,22 +71,11 @@ ImageFeedback feedbackFrom(const ultrasound::FrameAnalysis& a, const ultrasound:
     f.clear = a.cca.clear;
     f.noVesselReason = a.cca.cca ? nullptr : a.cca.reason;
     f.partialCca = partial.partialCca;
-    if (cue.followDepthMm) {
-        // The same tolerance as the analysis' own choice of the followed vessel.
-        const ultrasound::AnalysisParams tolerance;
-        double nearest = std::numeric_limits<double>::infinity();
-        for (const auto& c : a.cca.candidates) {
-            const double depthMm = (static_cast<double>(c.centre.y) - a.area.rect.y) * a.spacingMm;
-            const double diameterMm = c.diameterPx * a.spacingMm;
-            const double offMm = std::abs(depthMm - *cue.followDepthMm);
-            if (offMm <=
-                    std::max(tolerance.followToleranceMm, tolerance.followToleranceFraction * diameterMm) &&
-                offMm < nearest) {
-                nearest = offMm;
-                f.followedDiameterMm = diameterMm;
-                f.followedDepthMm = depthMm;
-            }
-        }
+    if (a.cca.followed) {  // the analysis was given the cue's followed depth
+        const auto& c = a.cca.candidates[*a.cca.followed];
+        f.followedDiameterMm = c.diameterPx * a.spacingMm;
+        f.followedDepthMm = (static_cast<double>(c.centre.y) - a.area.rect.y) * a.spacingMm;
+        f.followedIsVessel = a.cca.cca && *a.cca.followed == 0;  // the chosen band comes first
     }
     if (a.cca.cca) {
         const double mm = a.spacingMm;

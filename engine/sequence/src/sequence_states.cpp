@@ -296,8 +296,7 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
 
 bool ProbeSequence::isFollowed(const ImageFeedback& f) const {
     // The vessel shown is the followed one (the analysis prefers it), or nothing is followed.
-    return f.vessel &&
-           (!followDepthMm_ || (f.followedDiameterMm && std::abs(f.followedDepthMm - f.depthMm) < 0.5));
+    return f.vessel && (!followDepthMm_ || f.followedIsVessel);
 }
 
 void ProbeSequence::runIjvTest(const SequenceInput& in) {

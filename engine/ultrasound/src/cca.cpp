@@ -362,6 +362,7 @@ void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<do
     out.nearWall.clear();
     out.farWall.clear();
     out.candidates.clear();
+    out.followed.reset();
     out.reason = nullptr;
 
     const int step = std::max(1, params.columnStepPx);
@@ -478,18 +479,30 @@ void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<do
             }
         }
     }
+    // Once the candidates are in their reported order: the one at the followed depth, valid or not.
+    const auto markFollowed = [&] {
+        double nearest = std::numeric_limits<double>::infinity();
+        for (std::size_t c = 0; followDepthMm && c < out.candidates.size(); ++c) {
+            if (const auto offMm = nearDepth(out.candidates[c], *followDepthMm); offMm && *offMm < nearest) {
+                nearest = *offMm;
+                out.followed = c;
+            }
+        }
+    };
     if (chosen < 0) {
         // Report the most continuous band's reason.
         std::sort(out.candidates.begin(), out.candidates.end(),
                   [](const LumenCandidate& a, const LumenCandidate& b) { return a.penalty < b.penalty; });
         out.reason =
             out.candidates.empty() ? "no dark band below the column threshold" : out.candidates[0].rejected;
+        markFollowed();
         return;
     }
     ws.best = ws.bands[static_cast<std::size_t>(ws.candidateBand[static_cast<std::size_t>(chosen)])];
     std::swap(out.candidates[0], out.candidates[static_cast<std::size_t>(chosen)]);
     std::sort(out.candidates.begin() + 1, out.candidates.end(),
               [](const LumenCandidate& a, const LumenCandidate& b) { return a.penalty < b.penalty; });
+    markFollowed();
 
     out.growthStep = grow(g, params, ws, out.candidates[0], gap);
     const auto& best = ws.best;

@@ -1,6 +1,4 @@
 #pragma once
-
-#include <optional>
 // Buffers and helpers shared by the analysis stages. Every buffer is sized on the first frame of a size and
 // reused.
 
@@ -8,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>

@@ -48,8 +48,9 @@ struct ImageFeedback {
     /// here, a collapsed vein does not (or as a sliver). None when nothing was followed or nothing is there.
     std::optional<double> followedDiameterMm;
     double followedDepthMm = 0.0;
-    bool partialCca = false;      ///< a wide locus of a small dark zone during this scan
-    std::uint32_t scanEpoch = 0;  ///< the scan the partial-CCA locus belongs to
+    bool followedIsVessel = false;  ///< that band is the vessel this frame shows
+    bool partialCca = false;        ///< a wide locus of a small dark zone during this scan
+    std::uint32_t scanEpoch = 0;    ///< the scan the partial-CCA locus belongs to
 };
 
 /// Condenses one analysis. `spacingMm` is the working spacing of the analysis.

@@ -46,7 +46,10 @@ struct CcaResult {
     Polyline nearWall;                       ///< lumen's upper contour, one point per sampled column
     Polyline farWall;                        ///< lumen's lower contour
     std::vector<LumenCandidate> candidates;  ///< every band considered, the chosen one first
-    const char* reason = nullptr;            ///< why cca is false
+    /// With a followed depth (BModeAnalyzer::setFollowDepth): the candidate nearest it within the follow
+    /// tolerance, valid or not (a followed artery can fail the wall check, a collapsed vein leaves none).
+    std::optional<std::size_t> followed;
+    const char* reason = nullptr;  ///< why cca is false
 };
 
 struct WallLayers {
