@@ -6,3 +6,6 @@ target_include_directories(sonopilot_sim PUBLIC ${OpenCV_INCLUDE_DIRS})
 # Image formation and analysis unoptimised are some ten times slower, which the closed-loop scan tests cannot
 # afford; like motion, this library is optimised in every build type (it keeps its debug information).
 target_compile_options(sonopilot_sim PRIVATE $<$<CONFIG:Debug>:-O2>)
+# The renderer's per-pixel loops (engine/sim/src/bmode.cpp) vectorise only where sqrt need not set errno; the
+# arguments there are never negative.
+set_source_files_properties(src/bmode.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)

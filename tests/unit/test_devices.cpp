@@ -3,7 +3,10 @@
 
 #include <QTemporaryDir>
 #include <QtTest>
+#include <array>
 #include <fstream>
+#include <span>
+#include <vector>
 
 #include <SDL.h>
 #include <sys/socket.h>
@@ -164,6 +167,64 @@ private slots:
         can_frame in{};
         QCOMPARE(b.receive(in, std::chrono::milliseconds(100)), CanIoStatus::Ok);
         QCOMPARE(std::memcmp(&in, &out, sizeof(can_frame)), 0);  // the 16 bytes, as sent
+    }
+
+    void socketCanBatchesKeepOrder_data() {
+        QTest::addColumn<int>("frames");
+        QTest::newRow("one") << 1;
+        QTest::newRow("a control cycle") << 7;
+        QTest::newRow("one batch") << static_cast<int>(SocketCanTransport::kBatch);
+        QTest::newRow("past a batch") << static_cast<int>(SocketCanTransport::kBatch) + 1;
+        QTest::newRow("several batches") << 40;
+    }
+    void socketCanBatchesKeepOrder() {
+        QFETCH(int, frames);
+        auto [a, b] = transportPair();
+        std::vector<can_frame> out(static_cast<std::size_t>(frames));
+        for (int i = 0; i < frames; ++i) {
+            can_frame& f = out[static_cast<std::size_t>(i)];
+            f.can_id = 0x200U + static_cast<canid_t>(i);
+            f.len = 1;
+            f.data[0] = static_cast<std::uint8_t>(i);
+        }
+        const auto sent = a.send(std::span<const can_frame>(out));
+        QCOMPARE(sent.status, CanIoStatus::Ok);
+        QCOMPARE(sent.sent, out.size());
+        can_frame in{};
+        for (int i = 0; i < frames; ++i) {
+            QCOMPARE(b.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+            QCOMPARE(in.can_id, 0x200U + static_cast<canid_t>(i));
+            QCOMPARE(static_cast<int>(in.data[0]), i);
+        }
+        QCOMPARE(b.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Timeout);
+    }
+
+    void socketCanBatchMarksTheMalformedMessageInPlace() {
+        std::array<int, 2> fds{};
+        QCOMPARE(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds.data()), 0);
+        SocketCanTransport transport{UniqueFd(fds[0]), "pair"};
+        UniqueFd peer{fds[1]};
+        // All queued before the first receive, so that one read takes them together.
+        const auto sendFrame = [&](canid_t id) {
+            can_frame f{};
+            f.can_id = id;
+            return ::send(peer.get(), &f, sizeof(f), 0) == static_cast<ssize_t>(sizeof(f));
+        };
+        QVERIFY(sendFrame(0x181) && sendFrame(0x182));
+        const unsigned char shortMessage[8] = {};
+        QCOMPARE(::send(peer.get(), shortMessage, sizeof(shortMessage), 0), static_cast<ssize_t>(8));
+        QVERIFY(sendFrame(0x183));
+        can_frame in{};
+        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+        QCOMPARE(in.can_id, canid_t{0x181});
+        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+        QCOMPARE(in.can_id, canid_t{0x182});
+        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Malformed);
+        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+        QCOMPARE(in.can_id, canid_t{0x183});
+        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Timeout);
+        peer = UniqueFd();
+        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Closed);
     }
 
     void socketCanReceiveReportsTimeoutMalformedAndClosed() {

@@ -65,15 +65,16 @@ CanOpenMaster::CanOpenMaster(SocketCanTransport bus, CanOpenSettings settings)
 }
 
 bool CanOpenMaster::send(const can_frame& f) {
+    return send(std::span<const can_frame>(&f, 1));
+}
+
+bool CanOpenMaster::send(std::span<const can_frame> frames) {
     if (state_ == RobotState::BusOff) {
         return false;
     }
-    const CanIoStatus status = bus_.send(f);
-    if (status == CanIoStatus::Ok) {
-        ++counters_.framesOut;
-        return true;
-    }
-    return false;
+    const auto result = bus_.send(frames);
+    counters_.framesOut += result.sent;
+    return result.status == CanIoStatus::Ok;
 }
 
 void CanOpenMaster::queueConfiguration(Axis& a) {
@@ -431,7 +432,7 @@ WriteStatus CanOpenMaster::write(const JointArray& setpoints, double nowS) {
     if (state_ != RobotState::Enabled && !(state_ == RobotState::Enabling && phase_ == Phase::Walking)) {
         return WriteStatus::NotEnabled;
     }
-    bool ok = true;
+    std::array<can_frame, kDrives + 1> cycle{};  // the RPDOs, then the SYNC that latches them
     for (std::size_t i = 0; i < axes_.size(); ++i) {
         Axis& a = axes_[i];
         std::uint16_t cw = controlword::kEnableOperation;
@@ -468,13 +469,13 @@ WriteStatus CanOpenMaster::write(const JointArray& setpoints, double nowS) {
                     break;
             }
         }
-        can_frame rpdo = frame(kRpdo1Base + a.node, {0, 0, 0, 0, 0, 0});
+        can_frame& rpdo = cycle[i];
+        rpdo = frame(kRpdo1Base + a.node, {0, 0, 0, 0, 0, 0});
         put16(rpdo, 0, cw);
         put32(rpdo, 2, static_cast<std::uint32_t>(target));
-        ok = send(rpdo) && ok;
     }
-    ok = send(frame(kSyncId, {})) && ok;
-    return ok ? WriteStatus::Sent : WriteStatus::BusError;
+    cycle.back() = frame(kSyncId, {});
+    return send(cycle) ? WriteStatus::Sent : WriteStatus::BusError;
 }
 
 }  // namespace sonopilot::devices

@@ -1,7 +1,9 @@
 #include "sonopilot/devices/cia402_simulator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <span>
 
 #include <linux/can/error.h>
 
@@ -325,6 +327,8 @@ void Cia402Simulator::handleSync(double nowS) {
     const double dt = lastSyncS_ >= 0.0 ? std::clamp(nowS - lastSyncS_, 0.0, 0.1) : 0.0;
     lastSyncS_ = nowS;
     ++syncCount_;
+    std::array<can_frame, kDrives> tpdos{};  // sent together once every drive has sampled
+    std::size_t count = 0;
     for (Drive& d : drives_) {
         if (d.nmt != NmtState::Operational) {
             continue;
@@ -358,7 +362,10 @@ void Cia402Simulator::handleSync(double nowS) {
             }
         }
         out.len = static_cast<std::uint8_t>(at);
-        send(out);
+        tpdos[count++] = out;
+    }
+    if (!busOff_ && count > 0) {
+        (void)bus_.send(std::span<const can_frame>(tpdos.data(), count));
     }
 }
 

@@ -1,5 +1,6 @@
 #include "sonopilot/devices/socketcan.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
@@ -89,50 +90,104 @@ std::uint32_t SocketCanTransport::takeKernelDrops() noexcept {
 }
 
 CanIoStatus SocketCanTransport::send(const can_frame& frame) noexcept {
-    const ssize_t n = ::send(fd_.get(), &frame, sizeof(frame), MSG_NOSIGNAL | MSG_DONTWAIT);
-    if (n == static_cast<ssize_t>(sizeof(frame))) {
-        return CanIoStatus::Ok;
+    return send(std::span<const can_frame>(&frame, 1)).status;
+}
+
+SocketCanTransport::SendResult SocketCanTransport::send(std::span<const can_frame> frames) noexcept {
+    SendResult result;
+    std::array<iovec, kBatch> io{};
+    std::array<mmsghdr, kBatch> messages{};
+    while (result.sent < frames.size()) {
+        const std::size_t count = std::min(kBatch, frames.size() - result.sent);
+        for (std::size_t i = 0; i < count; ++i) {
+            // sendmmsg() only reads the frames; iovec has no const member.
+            io[i] = {.iov_base = const_cast<can_frame*>(&frames[result.sent + i]),  // NOLINT
+                     .iov_len = sizeof(can_frame)};
+            messages[i] = {};
+            messages[i].msg_hdr.msg_iov = &io[i];
+            messages[i].msg_hdr.msg_iovlen = 1;
+        }
+        const int n =
+            ::sendmmsg(fd_.get(), messages.data(), static_cast<unsigned>(count), MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (n < 0) {
+            result.status = errno == EPIPE ? CanIoStatus::Closed : CanIoStatus::Error;
+            return result;
+        }
+        for (int i = 0; i < n; ++i) {
+            if (messages[static_cast<std::size_t>(i)].msg_len != sizeof(can_frame)) {
+                result.status = CanIoStatus::Error;
+                return result;
+            }
+            ++result.sent;
+        }
+        if (static_cast<std::size_t>(n) < count) {  // the rest did not fit the queue
+            result.status = CanIoStatus::Error;
+            return result;
+        }
     }
-    if (n < 0 && errno == EPIPE) {
-        return CanIoStatus::Closed;
+    return result;
+}
+
+CanIoStatus SocketCanTransport::readBatch() noexcept {
+    std::array<iovec, kBatch> io{};
+    std::array<mmsghdr, kBatch> messages{};
+    alignas(cmsghdr) std::array<std::array<unsigned char, CMSG_SPACE(sizeof(std::uint32_t))>, kBatch>
+        control{};
+    for (std::size_t i = 0; i < kBatch; ++i) {
+        io[i] = {.iov_base = rx_[i].data(), .iov_len = rx_[i].size()};
+        messages[i].msg_hdr.msg_iov = &io[i];
+        messages[i].msg_hdr.msg_iovlen = 1;
+        messages[i].msg_hdr.msg_control = control[i].data();
+        messages[i].msg_hdr.msg_controllen = control[i].size();
     }
-    return CanIoStatus::Error;
+    const int n = ::recvmmsg(fd_.get(), messages.data(), kBatch, MSG_DONTWAIT, nullptr);
+    if (n < 0) {
+        return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR ? CanIoStatus::Timeout
+                                                                         : CanIoStatus::Error;
+    }
+    if (n == 0) {
+        return CanIoStatus::Timeout;
+    }
+    for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) {
+        msghdr& m = messages[i].msg_hdr;
+        for (cmsghdr* c = CMSG_FIRSTHDR(&m); c != nullptr; c = CMSG_NXTHDR(&m, c)) {
+            if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
+                std::memcpy(&kernelDropsSeen_, CMSG_DATA(c), sizeof(kernelDropsSeen_));
+            }
+        }
+        rxSize_[i] = messages[i].msg_len;  // 0: the peer closed (a closed stream reads as empty messages)
+    }
+    rxNext_ = 0;
+    rxCount_ = static_cast<std::size_t>(n);
+    return CanIoStatus::Ok;
 }
 
 CanIoStatus SocketCanTransport::receive(can_frame& frame, std::chrono::milliseconds timeout) noexcept {
-    pollfd pfd{.fd = fd_.get(), .events = POLLIN, .revents = 0};
-    const int ready = ::poll(&pfd, 1, static_cast<int>(timeout.count()));
-    if (ready == 0) {
-        return CanIoStatus::Timeout;
-    }
-    if (ready < 0) {
-        return errno == EINTR ? CanIoStatus::Timeout : CanIoStatus::Error;
-    }
-    // One byte more than a frame, so that an oversized message shows up as malformed rather than truncated.
-    std::array<unsigned char, sizeof(can_frame) + 1> buffer{};
-    iovec io{.iov_base = buffer.data(), .iov_len = buffer.size()};
-    alignas(cmsghdr) std::array<unsigned char, CMSG_SPACE(sizeof(std::uint32_t))> control{};
-    msghdr message{};
-    message.msg_iov = &io;
-    message.msg_iovlen = 1;
-    message.msg_control = control.data();
-    message.msg_controllen = control.size();
-    const ssize_t n = ::recvmsg(fd_.get(), &message, MSG_DONTWAIT);
-    for (cmsghdr* c = CMSG_FIRSTHDR(&message); n > 0 && c != nullptr; c = CMSG_NXTHDR(&message, c)) {
-        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
-            std::memcpy(&kernelDropsSeen_, CMSG_DATA(c), sizeof(kernelDropsSeen_));
+    if (rxNext_ == rxCount_) {
+        if (timeout.count() > 0) {
+            pollfd pfd{.fd = fd_.get(), .events = POLLIN, .revents = 0};
+            const int ready = ::poll(&pfd, 1, static_cast<int>(timeout.count()));
+            if (ready == 0) {
+                return CanIoStatus::Timeout;
+            }
+            if (ready < 0) {
+                return errno == EINTR ? CanIoStatus::Timeout : CanIoStatus::Error;
+            }
+        }
+        const CanIoStatus status = readBatch();
+        if (status != CanIoStatus::Ok) {
+            return status;
         }
     }
-    if (n == 0) {
+    const std::size_t i = rxNext_++;
+    if (rxSize_[i] == 0) {
+        rxNext_ = rxCount_ = 0;  // and again at the next call: the peer stays closed
         return CanIoStatus::Closed;
     }
-    if (n < 0) {
-        return errno == EAGAIN ? CanIoStatus::Timeout : CanIoStatus::Error;
-    }
-    if (n != static_cast<ssize_t>(sizeof(can_frame))) {
+    if (rxSize_[i] != sizeof(can_frame)) {
         return CanIoStatus::Malformed;
     }
-    std::memcpy(&frame, buffer.data(), sizeof(frame));
+    std::memcpy(&frame, rx_[i].data(), sizeof(frame));
     return CanIoStatus::Ok;
 }
 

@@ -43,6 +43,7 @@ constexpr double kTgcDbCmMhz = 0.65;     // TGC as a sonographer sets it: the mi
 constexpr double kWhiteAmplitude = 3.0;  // envelope shown as white
 constexpr double kDisplayGamma = 1.8;    // the scanner's grey map over the log-compressed range
 constexpr double kScattererCellMm = 0.07;
+constexpr std::size_t kNoiseEntries = std::size_t{1} << 16U;  // electronic noise table, complex values
 
 inline std::uint64_t mix(std::uint64_t x) {
     x ^= x >> 33U;
@@ -53,18 +54,60 @@ inline std::uint64_t mix(std::uint64_t x) {
     return x;
 }
 
-// A complex scatterer from a hash: real and imaginary parts uniform with unit variance. The point-spread
-// function sums many of them, so the field it gives is complex Gaussian (and its envelope Rayleigh) all the
-// same.
-inline void scatterer(std::uint64_t h, float& re, float& im) {
-    constexpr float kScale = 1.7320508F / 32768.0F;  // sqrt(3) / 2^15: uniform in [-sqrt 3, sqrt 3)
-    re = static_cast<float>(static_cast<std::int32_t>(h & 0xFFFFU) - 32768) * kScale;
-    im = static_cast<float>(static_cast<std::int32_t>((h >> 16U) & 0xFFFFU) - 32768) * kScale;
+// A complex scatterer from 32 bits of a hash: real and imaginary parts uniform with unit variance. The
+// point-spread function sums many of them, so the field it gives is complex Gaussian (and its envelope
+// Rayleigh) all the same.
+constexpr float kUniformScale = 1.7320508F / 32768.0F;  // sqrt(3) / 2^15: uniform in [-sqrt 3, sqrt 3)
+inline float uniformPart(std::uint32_t bits16) {
+    return static_cast<float>(static_cast<std::int32_t>(bits16) - 32768) * kUniformScale;
 }
 
-// floor() for coordinates within +-1e6 cells, by truncation after an offset.
-inline std::int64_t cell(double x) {
-    return static_cast<std::int64_t>(x + 1048576.0) - 1048576;
+// Offsets the scaled coordinates so that truncation is floor() (cells within +-2^20 of the origin).
+constexpr double kCellOffset = 1048576.0;
+
+// The scattering field along one beam line: sample v lies at cellOrigin + cellStep * depth[v] in scatterer
+// cells (offset by kCellOffset), its scatterer is a hash of that cell (so speckle moves with the tissue), and
+// the field there is amp[v] * scatterer + spec[v] (the coherent echo adds to the real part). 32-bit integer
+// arithmetic and no branches, so that the compiler vectorises it; built for AVX2 as well where the CPU has it
+// (the renderer spends most of its time here).
+__attribute__((target_clones("avx2", "default"))) void scatterBeam(const double* depth, const float* amp,
+                                                                   const float* spec, int n,
+                                                                   const double* cellOrigin,
+                                                                   const double* cellStep, std::uint32_t seed,
+                                                                   float* out) {
+    for (int v = 0; v < n; ++v) {
+        const auto ix =
+            static_cast<std::uint32_t>(static_cast<std::int32_t>(cellOrigin[0] + cellStep[0] * depth[v]));
+        const auto iy =
+            static_cast<std::uint32_t>(static_cast<std::int32_t>(cellOrigin[1] + cellStep[1] * depth[v]));
+        const auto iz =
+            static_cast<std::uint32_t>(static_cast<std::int32_t>(cellOrigin[2] + cellStep[2] * depth[v]));
+        std::uint32_t x = seed ^ (ix * 0x9E3779B1U) ^ (iy * 0x85EBCA77U) ^ (iz * 0xC2B2AE3DU);
+        x ^= x >> 16U;  // murmur3's finaliser: every input bit reaches every output bit
+        x *= 0x85EBCA6BU;
+        x ^= x >> 13U;
+        x *= 0xC2B2AE35U;
+        x ^= x >> 16U;
+        out[2 * v] = amp[v] * uniformPart(x & 0xFFFFU) + spec[v];
+        out[2 * v + 1] = amp[v] * uniformPart(x >> 16U);
+    }
+}
+
+// One image row's envelope: |field + noiseLevel * noise| over n pixels (complex values interleaved).
+__attribute__((target_clones("avx2", "default"))) void envelopeRow(const float* field, const float* noise,
+                                                                   float noiseLevel, int n, float* envelope) {
+    for (int i = 0; i < n; ++i) {
+        const float re = field[2 * i] + noiseLevel * noise[2 * i];
+        const float im = field[2 * i + 1] + noiseLevel * noise[2 * i + 1];
+        envelope[i] = std::sqrt(re * re + im * im);
+    }
+}
+
+inline std::uint64_t xorshift(std::uint64_t& state) {
+    state ^= state << 13U;
+    state ^= state >> 7U;
+    state ^= state << 17U;
+    return state;
 }
 
 // A smooth periodic profile in [0, 1] (a cheap stand-in for a cosine): the muscle's striations.
@@ -199,6 +242,12 @@ BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec) {
         const double n = std::clamp((db + spec_.dynamicRangeDb) / spec_.dynamicRangeDb, 0.0, 1.0);
         logLut_[i] = static_cast<unsigned char>(std::lround(255.0 * std::pow(n, kDisplayGamma)));
     }
+    // Complex noise, uniform parts of unit variance, with room for a whole row after any start.
+    noise_.resize(2 * (kNoiseEntries + static_cast<std::size_t>(spec_.width)));
+    std::uint64_t state = 0x9E3779B97F4A7C15ULL;
+    for (float& n : noise_) {
+        n = uniformPart(static_cast<std::uint32_t>(xorshift(state) >> 48U));
+    }
 }
 
 const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& pose, double tS) {
@@ -208,10 +257,14 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const double dx = spec_.pixelMm();
     const double dz = spec_.pixelMm();
     field_.create(w, h, CV_32FC2);  // transposed: one row per beam line, so each beam is written contiguously
-    frame_.grey.create(h, spec_.width, CV_8UC1);
-    frame_.envelope.create(h, spec_.width, CV_32FC1);
-    frame_.grey.setTo(0);  // the frame outside the image area is the scanner's black
-    frame_.envelope.setTo(0);
+    if (frame_.grey.rows != h || frame_.grey.cols != spec_.width) {
+        // The frame outside the image area is the scanner's black; every frame writes only the area.
+        frame_.grey = cv::Mat::zeros(h, spec_.width, CV_8UC1);
+        frame_.envelope = cv::Mat::zeros(h, spec_.width, CV_32FC1);
+    }
+    beamDepth_.resize(static_cast<std::size_t>(h));
+    beamAmp_.resize(static_cast<std::size_t>(h));
+    beamSpec_.resize(static_cast<std::size_t>(h));
     frame_.imageArea = area;
 
     const Eigen::Isometry3d& t = pose.patientFromProbe;
@@ -283,7 +336,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const std::size_t gaps = a.gaps.size();  // at most kMaxConfounders: the subject file is checked
     std::array<Boundary, 2 * kRegions> boundaries{};
     const double invCell = 1.0 / kScattererCellMm;
-    const std::uint64_t seed = mix(s.seed + 0x5EEDULL);
+    const auto seed = static_cast<std::uint32_t>(mix(s.seed + 0x5EEDULL));
 
     int contactColumns = 0;
     for (int col = 0; col < w; ++col) {
@@ -291,11 +344,8 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         const Eigen::Vector3d face = faceCentre + xAxis * lateral;
         const double faceDepth = skinDepthMm(skin, face);
         auto* out = field_.ptr<cv::Vec2f>(col);
-        constexpr std::ptrdiff_t stride = 1;
         if (faceDepth < -spec_.gelMm) {  // air under this element: nothing but the probe's own noise
-            for (int v = 0; v < h; ++v) {
-                out[v * stride] = cv::Vec2f(0.0F, 0.0F);
-            }
+            std::fill(out, out + h, cv::Vec2f(0.0F, 0.0F));
             continue;
         }
         ++contactColumns;
@@ -398,28 +448,20 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                 amp = kDeep;
             }
             const float level = shadow * rowGain_[static_cast<std::size_t>(v)];
-            if (amp == 0.0F && spec == 0.0F) {
-                out[v * stride] = cv::Vec2f(0.0F, 0.0F);
-                if (inAir || inBone) {
-                    shadow = kShadow;
-                }
-                continue;
-            }
-            const Eigen::Vector3d p = face + zAxis * dp;
-            const auto ix = cell(p.x() * invCell);
-            const auto iy = cell(p.y() * invCell);
-            const auto iz = cell(p.z() * invCell);
-            float re = 0.0F;
-            float im = 0.0F;
-            scatterer(mix(seed ^ (static_cast<std::uint64_t>(ix) * 0x9E3779B97F4A7C15ULL) ^
-                          (static_cast<std::uint64_t>(iy) * 0xC2B2AE3D27D4EB4FULL) ^
-                          (static_cast<std::uint64_t>(iz) * 0x165667B19E3779F9ULL)),
-                      re, im);
-            out[v * stride] = cv::Vec2f(level * (amp * re + spec), level * amp * im);
+            beamDepth_[static_cast<std::size_t>(v)] = dp;
+            beamAmp_[static_cast<std::size_t>(v)] = level * amp;
+            beamSpec_[static_cast<std::size_t>(v)] = level * spec;
             if (inAir || inBone) {
                 shadow = kShadow;
             }
         }
+        const std::array<double, 3> cellOrigin{face.x() * invCell + kCellOffset,
+                                               face.y() * invCell + kCellOffset,
+                                               face.z() * invCell + kCellOffset};
+        const std::array<double, 3> cellStep{zAxis.x() * invCell, zAxis.y() * invCell, zAxis.z() * invCell};
+        scatterBeam(beamDepth_.data(), beamAmp_.data(), beamSpec_.data(), h, cellOrigin.data(),
+                    cellStep.data(), seed,
+                    reinterpret_cast<float*>(out));  // NOLINT: a CV_32FC2 row is interleaved floats
     }
     frame_.contactFraction = static_cast<double>(contactColumns) / w;
     if (contactColumns == 0) {
@@ -431,26 +473,19 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                         cv::BORDER_REFLECT_101);
         cv::transpose(transposed_, blurred_);
     }
-    // Envelope with the probe's electronic noise (it changes every frame), then log compression.
+    // Envelope with the probe's electronic noise (fresh every frame: each row starts at a random place in the
+    // noise table), then log compression.
     std::uint64_t noiseState = mix(static_cast<std::uint64_t>(std::llround(tS * 1e4)) + s.seed) | 1U;
     const float noise = static_cast<float>(kWhiteAmplitude * std::pow(10.0, -spec_.dynamicRangeDb / 20.0));
     for (int v = 0; v < h; ++v) {
-        const auto* in = blurred_.ptr<cv::Vec2f>(v);
+        const std::size_t start = (xorshift(noiseState) >> 16U) % kNoiseEntries;
         auto* env = frame_.envelope.ptr<float>(v) + area.x;
+        envelopeRow(reinterpret_cast<const float*>(blurred_.ptr<cv::Vec2f>(v)),  // NOLINT: interleaved floats
+                    noise_.data() + 2 * start, noise, w, env);
         auto* grey = frame_.grey.ptr<unsigned char>(v) + area.x;
         for (int col = 0; col < w; ++col) {
-            float nr = 0.0F;
-            float ni = 0.0F;
-            noiseState ^= noiseState << 13U;  // xorshift64: a fresh noise stream for every frame time
-            noiseState ^= noiseState >> 7U;
-            noiseState ^= noiseState << 17U;
-            scatterer(noiseState, nr, ni);
-            const float re = in[col][0] + noise * nr;
-            const float im = in[col][1] + noise * ni;
-            const float e = std::sqrt(re * re + im * im);
-            env[col] = e;
             std::uint32_t bits = 0;
-            std::memcpy(&bits, &e, sizeof(bits));
+            std::memcpy(&bits, &env[col], sizeof(bits));
             grey[col] = logLut_[bits >> 15U];
         }
     }

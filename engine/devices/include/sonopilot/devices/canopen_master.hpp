@@ -15,9 +15,11 @@
 // sending; the controller is restarted after devices.robot.bus_off_restart_ms (0: only by restartBus()), and
 // the robot then stays disabled until enable().
 
+#include <array>
 #include <deque>
 #include <functional>
 #include <optional>
+#include <span>
 
 #include "sonopilot/devices/canopen.hpp"
 #include "sonopilot/devices/robot.hpp"
@@ -106,6 +108,7 @@ private:
     void stopAll(RobotState state, const std::string& reason, double nowS);
     void queueConfiguration(Axis& axis);
     bool send(const can_frame& f);
+    bool send(std::span<const can_frame> frames);  ///< in one batch; false unless all left
     [[nodiscard]] bool running() const noexcept {
         return state_ == RobotState::Enabling || state_ == RobotState::Enabled;
     }

@@ -1,13 +1,19 @@
 #pragma once
-// A raw SocketCAN transport: one `struct can_frame` per read or write, bound to one interface.
+// A raw SocketCAN transport: one `struct can_frame` per message, bound to one interface. Receiving reads up
+// to kBatch queued frames with one recvmmsg() and hands them out one by one; a batch of frames leaves with
+// one sendmmsg(). The 200 Hz control thread moves some fourteen frames a cycle, and a system call each was
+// most of its time.
 //
 // Besides opening a named interface it takes an already-open descriptor, so the same code runs over a
 // socketpair(AF_UNIX, SOCK_SEQPACKET) in tests (which keeps one 16-byte frame per message, as a raw CAN
 // socket does) and on machines whose kernel has no CAN family.
 
+#include <array>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 
 #include <linux/can.h>
@@ -54,7 +60,18 @@ public:
     /// does (none: restart() fails).
     SocketCanTransport(UniqueFd fd, std::string name, std::function<bool()> restarter = {}) noexcept;
 
+    /// What a batch send did: how many frames left, in order, and the status of the first that did not.
+    struct SendResult {
+        CanIoStatus status = CanIoStatus::Ok;
+        std::size_t sent = 0;
+    };
+    static constexpr std::size_t kBatch = 16;  ///< frames per system call, either way
+
     [[nodiscard]] CanIoStatus send(const can_frame& frame) noexcept;
+    /// Sends the frames in order, kBatch per system call; stops at the first the OS does not take.
+    [[nodiscard]] SendResult send(std::span<const can_frame> frames) noexcept;
+    /// The next received frame. Frames already read in a batch come first; otherwise waits up to `timeout`
+    /// (zero: only what is queued now) and reads what is queued.
     [[nodiscard]] CanIoStatus receive(can_frame& frame, std::chrono::milliseconds timeout) noexcept;
     [[nodiscard]] const std::string& name() const noexcept { return name_; }
     /// Restarts a bus-off controller: libsocketcan's can_do_restart for a named interface (needs
@@ -67,8 +84,16 @@ public:
     [[nodiscard]] static DeviceStatus probe(const std::string& interfaceName);
 
 private:
+    CanIoStatus readBatch() noexcept;
+
     UniqueFd fd_;
     std::string name_;
+    // One byte more than a frame per message, so that an oversized message shows up as malformed rather than
+    // truncated.
+    std::array<std::array<unsigned char, sizeof(can_frame) + 1>, kBatch> rx_{};
+    std::array<unsigned, kBatch> rxSize_{};
+    std::size_t rxNext_ = 0;
+    std::size_t rxCount_ = 0;
     std::function<bool()> restarter_;
     std::uint32_t kernelDropsSeen_ = 0;  ///< the kernel's running count, as last read
     std::uint32_t kernelDropsTaken_ = 0;

@@ -45,6 +45,10 @@ private:
     cv::Mat axialKernel_;
     cv::Mat lateralKernel_;
     std::vector<float> rowGain_;
+    std::vector<double> beamDepth_;  // per beam line: each sample's undeformed depth
+    std::vector<float> beamAmp_;     // its scattering amplitude (gain, attenuation and shadow applied)
+    std::vector<float> beamSpec_;    // its coherent (specular) echo
+    std::vector<float> noise_;       // the electronic noise table, complex values interleaved
     std::vector<unsigned char> logLut_;
 };
 
