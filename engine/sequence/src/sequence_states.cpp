@@ -19,19 +19,20 @@ constexpr log::Category kLog{"sequence"};
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 // The IJV test compares median diameters over about a heartbeat each (at 20 frames/s), before and under the
 // press: the artery's pulse (5-10% of its diameter) would otherwise weigh like its compression.
-constexpr int kDiameterFrames = 16;         // frames whose median diameter the IJV test compares
-constexpr int kPressedFrames = 18;          // frames looked at under the press
-constexpr double kSettleS = 0.3;            // after the press, before measuring
-constexpr double kTurnRadS = 10.0 * kDeg;   // rotation speed of moves that are not scans
-constexpr int kIntimaPasses = 3;            // y (onto the axis), z (alignment), y again (the intima)
-constexpr double kOnAxisMm = 0.3;           // y: the window about the lumen's widest where the score decides
-constexpr double kAlignedRad = 0.5 * kDeg;  // z: likewise
-constexpr double kAlignBeyond = 2.0;        // z: the alignment is looked for this many ranges either side
+constexpr int kDiameterFrames = 16;        // frames whose median diameter the IJV test compares
+constexpr int kPressedFrames = 18;         // frames looked at under the press
+constexpr double kSettleS = 0.3;           // after the press, before measuring
+constexpr double kTurnRadS = 10.0 * kDeg;  // rotation speed of moves that are not scans
+constexpr int kIntimaPasses = 3;           // y (onto the axis), z (alignment), y again (the intima)
+constexpr double kOnAxisMm = 0.3;          // y: the window about the lumen's widest where the score decides
+constexpr double kAlignBeyond = 2.0;       // z: the alignment is looked for this many ranges either side
 constexpr double kScoreWindowRad = 0.75 * kDeg;  // z: the score is averaged this far either side
 constexpr double kClearScoreRatio = 1.2;  // z: a score peak this far above the turn's median is the intima
 constexpr double kScoreNearMm = 0.75;     // y: the best score is taken this close to the peak
 constexpr double kScoreWindowMm = 0.15;   // y, last pass: the score is averaged this far either side
-constexpr double kCoarseMm = 0.25;        // y, first pass: stop this close to the lumen's widest
+constexpr double kArrivedAlongMm = 0.05;  // y: the setpoint is at the peak this close to it
+constexpr double kArrivedAboutRad = 0.1 * kDeg;  // z: likewise
+constexpr int kPeakFrames = 5;        // y, last pass: frames at the peak that may show the paper's 80%
 constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
 constexpr double kMaxCrossMm = 15.0;  // or after this far across it
 constexpr int kMaxRecentres = 2;
@@ -43,8 +44,6 @@ constexpr double kSameVeinDepthMm =
     2.5;  // a vessel this close in depth to a rejected vein, there, is that vein      // y: scans moved on
           // towards a lumen still widening at the range's end
 
-// The median of the first n values (n >= 1). A small insertion sort: std::sort on these few values trips
-// GCC 12's -Warray-bounds (a false positive) under the sanitizer build's optimisation.
 LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score) {
     return f.vessel ? LumenProfile::Sample{.pos = pos,
                                            .diameterMm = f.diameterMm,
@@ -54,6 +53,8 @@ LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score) {
                     : LumenProfile::Sample{.pos = pos};
 }
 
+// The median of the first n values (n >= 1). A small insertion sort: std::sort on these few values trips
+// GCC 12's -Warray-bounds (a false positive) under the sanitizer build's optimisation.
 template <typename T, std::size_t N>
 T median(std::array<T, N> v, std::size_t n) {
     n = std::min(n, N);
@@ -76,6 +77,7 @@ double yawFor(int index, double stepDeg) {
 void ProbeSequence::setPhase(Phase phase) {
     phase_ = phase;
     recentCount_ = 0;
+    framesAtPeak_ = -1;
     phaseS_ = lastS_;
     anchor_ = cmd_;
     travelMm_ = 0.0;
@@ -438,6 +440,25 @@ void ProbeSequence::beginIntimaSearch(double tS) {
     setPhase(Phase::ToStart);
 }
 
+double ProbeSequence::placedAt(double tS) const {
+    const std::size_t n = std::min(placedWrites_, placed_.size());
+    const auto entry = [&](std::size_t i) { return placed_[(placedWrites_ - n + i) % placed_.size()]; };
+    if (n == 0) {
+        return sweepPos_;
+    }
+    if (tS <= entry(0).first) {
+        return entry(0).second;
+    }
+    for (std::size_t i = 1; i < n; ++i) {
+        const auto [t1, p1] = entry(i);
+        if (tS <= t1) {
+            const auto [t0, p0] = entry(i - 1);
+            return t1 > t0 ? p0 + (p1 - p0) * (tS - t0) / (t1 - t0) : p1;
+        }
+    }
+    return entry(n - 1).second;
+}
+
 void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     const double turned = applyPartialContact();
     centre_ = rotated(centre_, Eigen::Vector3d::UnitY(), turned);
@@ -461,7 +482,12 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
         recent_[recentCount_++ % recent_.size()] = image_->intimaScore;
         score = median(recent_, std::min<std::size_t>(recentCount_, recent_.size()));
     }
-    const double tolerance = y ? kOnAxisMm : kAlignedRad;
+    // Where the setpoint stands along this scan now: frames are placed by where it stood when they were
+    // taken. The command runs ahead of the setpoint (the limiter's smoothing), and a result arrives a
+    // frame's age after its frame: at the scan's speed, tenths of a millimetre.
+    const Eigen::Isometry3d rel = centre_.inverse() * in.setpoint;
+    const double placedNow = y ? rel.translation().y() : std::atan2(rel.linear()(1, 0), rel.linear()(0, 0));
+    placed_[placedWrites_++ % placed_.size()] = {in.tS, placedNow};
     switch (phase_) {
         case Phase::None:
         case Phase::ToStart:
@@ -477,7 +503,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
             if (image_ && image_->frameS >= phaseS_) {
-                profile_.add(sampleAt(sweepPos_, *image_, score));
+                profile_.add(sampleAt(placedAt(image_->frameS), *image_, score));
             }
             if (sweepPos_ < range) {
                 break;
@@ -518,7 +544,11 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
                 if (const auto best = profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kScoreNearMm);
                     y && finalPass && best) {
-                    peakAt_ = best->pos;
+                    // Only a clear peak: where the intima does not show (an artery pitched across the
+                    // image, say) the best score near the widest is speckle, anywhere within the window.
+                    if (best->mean >= kClearScoreRatio * best->typical) {
+                        peakAt_ = best->pos;
+                    }
                     scoreFloor_ = best->typical;
                 }
                 sweepMax_ = profile_.bestScoreNear(peakAt_, finalPass ? kOnAxisMm : kScoreNearMm);
@@ -540,41 +570,63 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             }
             [[fallthrough]];
         case Phase::Final: {
+            // To the peak at the scan's speed from the side the scan came from (so that the skin drags the
+            // tissue as it did in the scan), and stop there.
             const double direction = y ? 1.0 : -1.0;
-            sweepPos_ = std::clamp(sweepPos_ + direction * speed * dtS_, -range, range);
+            sweepPos_ = direction > 0.0 ? std::min(peakAt_, sweepPos_ + speed * dtS_)
+                                        : std::max(peakAt_, sweepPos_ - speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-            // The first y pass only brings the plane onto the axis (the lumen's widest); the last one also
-            // asks for the paper's 80%.
+            const double arrival = y ? kArrivedAlongMm : kArrivedAboutRad;
+            if (sweepPos_ != peakAt_ || std::abs(placedNow - peakAt_) > arrival) {
+                break;
+            }
             const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
-            const bool atPeak = std::abs(sweepPos_ - peakAt_) <= (finalPass || !y ? tolerance : kCoarseMm);
-            const bool scoreOk = score >= static_cast<int>(std::ceil(params_.intimaStopFraction * sweepMax_));
-            if (atPeak && (!finalPass || (fresh && scoreOk))) {
-                if (y) {
-                    bestScore_ = std::max(bestScore_, sweepMax_);
+            if (framesAtPeak_ < 0) {  // arrived: the score is now taken from the frames here alone
+                framesAtPeak_ = 0;
+                recentCount_ = 0;
+                break;
+            }
+            if (finalPass) {
+                // The paper's stop: the score at 80% of the best crossing the artery. The first y pass only
+                // brings the plane onto the axis (the lumen's widest), the z pass aligns it.
+                if (!fresh || std::abs(placedAt(image_->frameS) - peakAt_) > arrival) {
+                    break;
                 }
-                centre_ = cmd_;
-                sweepPos_ = 0.0;
-                intimaAttempts_ = 0;
-                if (++intimaPass_ < kIntimaPasses) {
-                    axis_ = y ? Axis::Z : Axis::Y;
-                    setPhase(Phase::ToStart);
-                } else {
-                    lowFrames_ = 0;
-                    lostFrames_ = 0;
-                    if (!firstHoldS_) {
-                        firstHoldS_ = in.tS;
+                ++framesAtPeak_;
+                const bool scoreOk =
+                    score >= static_cast<int>(std::ceil(params_.intimaStopFraction * sweepMax_));
+                if (!scoreOk) {
+                    if (framesAtPeak_ < kPeakFrames) {
+                        break;
                     }
-                    enter(State::Holding, in.tS,
-                          "intima score %d, %.0f%% of the best %d, on the lumen's widest", score,
-                          100.0 * score / std::max(1, bestScore_), bestScore_);
+                    // Not there after a few frames: scan again.
+                    kLog.log(log::Level::Debug, "intima search: score %d at the peak, below %.0f%% of %d",
+                             score, 100.0 * params_.intimaStopFraction, sweepMax_);
+                    if (++intimaAttempts_ > params_.maxIntimaAttempts) {
+                        beginCcaSearch(in.tS, false);
+                        return;
+                    }
+                    setPhase(Phase::ToStart);
+                    break;
                 }
-            } else if (direction * (sweepPos_ - peakAt_) > tolerance || direction * sweepPos_ >= range) {
-                // Passed the peak without the score: scan again.
-                if (++intimaAttempts_ > params_.maxIntimaAttempts) {
-                    beginCcaSearch(in.tS, false);
-                    return;
-                }
+            }
+            if (y) {
+                bestScore_ = std::max(bestScore_, sweepMax_);
+            }
+            centre_ = cmd_;
+            sweepPos_ = 0.0;
+            intimaAttempts_ = 0;
+            if (++intimaPass_ < kIntimaPasses) {
+                axis_ = y ? Axis::Z : Axis::Y;
                 setPhase(Phase::ToStart);
+            } else {
+                lowFrames_ = 0;
+                lostFrames_ = 0;
+                if (!firstHoldS_) {
+                    firstHoldS_ = in.tS;
+                }
+                enter(State::Holding, in.tS, "intima score %d, %.0f%% of the best %d, on the lumen's widest",
+                      score, 100.0 * score / std::max(1, bestScore_), bestScore_);
             }
             break;
         }

@@ -217,6 +217,12 @@ private:
     int intimaPass_ = 0;
     LumenProfile profile_;
     double peakAt_ = 0.0;  ///< where the lumen was widest in the last sweep
+    // Where the limiter's setpoint stood along the scan (mm or rad from centre_), each cycle: a frame is
+    // placed where the probe was when it was taken, not where the command had got to when its result came.
+    std::array<std::pair<double, double>, 32> placed_{};  ///< (tS, position), a ring
+    std::size_t placedWrites_ = 0;
+    [[nodiscard]] double placedAt(double tS) const;  ///< interpolated; clamped to the ring's span
+    int framesAtPeak_ = 0;                           ///< final approach: frames taken at the peak
     int recentred_ = 0;
     bool partialSeen_ = false;
     std::array<int, 3> recent_{};  ///< the intima search's last metric values, for their median
