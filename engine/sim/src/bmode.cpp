@@ -43,6 +43,7 @@ constexpr double kTgcDbCmMhz = 0.65;     // TGC as a sonographer sets it: the mi
 constexpr double kWhiteAmplitude = 3.0;  // envelope shown as white
 constexpr double kDisplayGamma = 1.8;    // the scanner's grey map over the log-compressed range
 constexpr double kScattererCellMm = 0.07;
+constexpr double kInvStriationMm = 1.0 / 0.9;  // the muscle's striations: one per 0.9 mm of depth
 constexpr std::size_t kNoiseEntries = std::size_t{1} << 16U;  // electronic noise table, complex values
 
 inline std::uint64_t mix(std::uint64_t x) {
@@ -232,15 +233,24 @@ BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec) {
     axialKernel_ = gaussian(spec_.axialResolutionMm / (2.355 * spec_.pixelMm()));
     lateralKernel_ = gaussian(spec_.lateralResolutionMm / (2.355 * spec_.pixelMm()));
     // Log compression and grey map in one table indexed by a float's top 17 bits (exponent and 8 mantissa
-    // bits): monotonic for positive floats, about 0.03 dB a step.
-    logLut_.resize(1U << 17U);
-    for (std::uint32_t i = 0; i < logLut_.size(); ++i) {
+    // bits): monotonic for positive floats, about 0.03 dB a step. Only the indices between the bottom of the
+    // dynamic range and white are kept (some 3 kB, which stays in the L1 cache); the rest are 0 or 255.
+    const auto lutIndex = [](double value) {
+        const auto f = static_cast<float>(value);
+        std::uint32_t bits = 0;
+        std::memcpy(&bits, &f, sizeof(bits));
+        return bits >> 15U;
+    };
+    lutFirst_ = lutIndex(kWhiteAmplitude * std::pow(10.0, -spec_.dynamicRangeDb / 20.0));
+    lutLast_ = lutIndex(kWhiteAmplitude) + 1;
+    logLut_.resize(lutLast_ - lutFirst_ + 1);
+    for (std::uint32_t i = lutFirst_; i <= lutLast_; ++i) {
         const std::uint32_t bits = i << 15U;
         float value = 0.0F;
         std::memcpy(&value, &bits, sizeof(value));
         const double db = value > 0.0F ? 20.0 * std::log10(value / kWhiteAmplitude) : -1e9;
         const double n = std::clamp((db + spec_.dynamicRangeDb) / spec_.dynamicRangeDb, 0.0, 1.0);
-        logLut_[i] = static_cast<unsigned char>(std::lround(255.0 * std::pow(n, kDisplayGamma)));
+        logLut_[i - lutFirst_] = static_cast<unsigned char>(std::lround(255.0 * std::pow(n, kDisplayGamma)));
     }
     // Complex noise, uniform parts of unit variance, with room for a whole row after any start.
     noise_.resize(2 * (kNoiseEntries + static_cast<std::size_t>(spec_.width)));
@@ -326,7 +336,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const double rI = rL + 0.1;
     const double rMa = rL + a.imtMm;
     const double rOut = rMa + a.adventitiaMm;
-    const double specularWidth = 0.6 * dz;
+    const double invSpecularWidth = 1.0 / (0.6 * dz);
     const Quadric neck = tube(a.neckAxisPoint, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), 1.0, 1.0);
     const Quadric cca = tube(a.ccaCentre, a.ccaAxis, Eigen::Vector3d::UnitX(), 1.0, 1.0);
     const Eigen::Vector3d u = a.ccaAxis.normalized();
@@ -396,64 +406,94 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         float shadow = 1.0F;
         bool inAir = false;
         bool inBone = false;
+        // Where each sample's tissue was before the probe pressed it (tissue moves along the beam).
+        const float* decay = rowGain_.data() + h;
         for (int v = 0; v < h; ++v) {
-            const double d = (v + 0.5) * dz;
-            // Where this sample's tissue was before the probe pressed it (tissue moves along the beam).
-            const double dp = d - indentation * rowGain_[static_cast<std::size_t>(h + v)];
-            if (next < events && dp >= boundaries[next].t) {
-                while (next < events && dp >= boundaries[next].t) {
+            beamDepth_[static_cast<std::size_t>(v)] = (v + 0.5) * dz - indentation * decay[v];
+        }
+        // Runs of samples between boundaries share a tissue; plain tissue and muscle have loops of their own.
+        int v = 0;
+        while (v < h) {
+            int end = v;
+            const double nextT = next < events ? boundaries[next].t : std::numeric_limits<double>::infinity();
+            while (end < h && beamDepth_[static_cast<std::size_t>(end)] < nextT) {
+                ++end;
+            }
+            const float* gainAt = rowGain_.data();
+            if (!segment.muscle && !segment.nearCca && !segment.air && !segment.bone) {
+                for (int i = v; i < end; ++i) {
+                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * segment.amp;
+                    beamSpec_[static_cast<std::size_t>(i)] = 0.0F;
+                }
+            } else if (segment.muscle && !segment.nearCca && !segment.air && !segment.bone) {
+                for (int i = v; i < end; ++i) {
+                    // The sternocleidomastoid's fascicles: striations parallel to the skin.
+                    const double dp = beamDepth_[static_cast<std::size_t>(i)];
+                    const float amp =
+                        kMuscle * (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, dp)) * kInvStriationMm));
+                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * amp;
+                    beamSpec_[static_cast<std::size_t>(i)] = 0.0F;
+                }
+            } else {
+                for (int i = v; i < end; ++i) {
+                    const double dp = beamDepth_[static_cast<std::size_t>(i)];
+                    float amp = segment.amp;
+                    float spec = 0.0F;
+                    if (segment.muscle) {
+                        amp = kMuscle *
+                              (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, dp)) * kInvStriationMm));
+                    }
+                    if (segment.air && !inAir) {
+                        spec += kAirInterface;
+                        inAir = true;
+                    }
+                    if (segment.nearCca) {
+                        const double rc2 = eval(ccaLine, dp);
+                        if (rc2 < rL * rL) {
+                            amp = kBlood;
+                        } else if (rc2 < rI * rI) {
+                            amp = kIntima;
+                        } else if (rc2 < rMa * rMa) {
+                            amp = kMedia;
+                        } else if (rc2 < rOut * rOut) {
+                            amp = kAdventitia;
+                        }
+                        // Specular echoes of the two interfaces, strongest where they face the beam.
+                        const double rho = std::sqrt(rc2);
+                        const double li = (rho - rL) * invSpecularWidth;
+                        const double ma = (rho - rMa) * invSpecularWidth;
+                        if (std::abs(li) < 3.0 || std::abs(ma) < 3.0) {
+                            const double cosTheta =
+                                std::min(1.0, std::abs(g0 + dp * g1) / std::max(1e-6, rho));
+                            const double facing =
+                                std::exp(-2.0 * (1.0 - cosTheta) / (kSpecularWidthRad * kSpecularWidthRad));
+                            spec += static_cast<float>(facing * (kSpecularLi * std::exp(-li * li) +
+                                                                 kSpecularMa * std::exp(-ma * ma)));
+                        }
+                    }
+                    if (segment.bone) {
+                        if (!inBone) {
+                            spec += kBoneSurface;
+                            inBone = true;
+                        }
+                        amp = kDeep;
+                    }
+                    const float level = shadow * gainAt[i];
+                    beamAmp_[static_cast<std::size_t>(i)] = level * amp;
+                    beamSpec_[static_cast<std::size_t>(i)] = level * spec;
+                    if (inAir || inBone) {
+                        shadow = kShadow;  // behind the air's or the bone's surface
+                    }
+                }
+            }
+            if (end < h) {  // a boundary: the tissue changes
+                while (next < events && beamDepth_[static_cast<std::size_t>(end)] >= boundaries[next].t) {
                     inside ^= 1U << boundaries[next].region;
                     ++next;
                 }
                 segment = describeSegment(inside);
             }
-            float amp = segment.amp;
-            float spec = 0.0F;
-            if (segment.muscle) {
-                // The sternocleidomastoid's fascicles: striations parallel to the skin.
-                amp = kMuscle * (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, dp)) / 0.9));
-            }
-            if (segment.air && !inAir) {
-                spec += kAirInterface;
-                inAir = true;
-            }
-            if (segment.nearCca) {
-                const double rc2 = eval(ccaLine, dp);
-                if (rc2 < rL * rL) {
-                    amp = kBlood;
-                } else if (rc2 < rI * rI) {
-                    amp = kIntima;
-                } else if (rc2 < rMa * rMa) {
-                    amp = kMedia;
-                } else if (rc2 < rOut * rOut) {
-                    amp = kAdventitia;
-                }
-                // Specular echoes of the two interfaces, strongest where they face the beam.
-                const double rho = std::sqrt(rc2);
-                const double li = (rho - rL) / specularWidth;
-                const double ma = (rho - rMa) / specularWidth;
-                if (std::abs(li) < 3.0 || std::abs(ma) < 3.0) {
-                    const double cosTheta = std::min(1.0, std::abs(g0 + dp * g1) / std::max(1e-6, rho));
-                    const double facing =
-                        std::exp(-2.0 * (1.0 - cosTheta) / (kSpecularWidthRad * kSpecularWidthRad));
-                    spec += static_cast<float>(
-                        facing * (kSpecularLi * std::exp(-li * li) + kSpecularMa * std::exp(-ma * ma)));
-                }
-            }
-            if (segment.bone) {
-                if (!inBone) {
-                    spec += kBoneSurface;
-                    inBone = true;
-                }
-                amp = kDeep;
-            }
-            const float level = shadow * rowGain_[static_cast<std::size_t>(v)];
-            beamDepth_[static_cast<std::size_t>(v)] = dp;
-            beamAmp_[static_cast<std::size_t>(v)] = level * amp;
-            beamSpec_[static_cast<std::size_t>(v)] = level * spec;
-            if (inAir || inBone) {
-                shadow = kShadow;
-            }
+            v = end;
         }
         const std::array<double, 3> cellOrigin{face.x() * invCell + kCellOffset,
                                                face.y() * invCell + kCellOffset,
@@ -486,7 +526,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         for (int col = 0; col < w; ++col) {
             std::uint32_t bits = 0;
             std::memcpy(&bits, &env[col], sizeof(bits));
-            grey[col] = logLut_[bits >> 15U];
+            grey[col] = logLut_[std::clamp(bits >> 15U, lutFirst_, lutLast_) - lutFirst_];
         }
     }
     return frame_;

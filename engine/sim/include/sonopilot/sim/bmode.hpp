@@ -8,6 +8,7 @@
 // envelope, round-trip attenuation less time-gain compensation, gain, electronic noise and log compression to
 // 8 bits.
 
+#include <cstdint>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -45,11 +46,13 @@ private:
     cv::Mat axialKernel_;
     cv::Mat lateralKernel_;
     std::vector<float> rowGain_;
-    std::vector<double> beamDepth_;  // per beam line: each sample's undeformed depth
-    std::vector<float> beamAmp_;     // its scattering amplitude (gain, attenuation and shadow applied)
-    std::vector<float> beamSpec_;    // its coherent (specular) echo
-    std::vector<float> noise_;       // the electronic noise table, complex values interleaved
-    std::vector<unsigned char> logLut_;
+    std::vector<double> beamDepth_;      // per beam line: each sample's undeformed depth
+    std::vector<float> beamAmp_;         // its scattering amplitude (gain, attenuation and shadow applied)
+    std::vector<float> beamSpec_;        // its coherent (specular) echo
+    std::vector<float> noise_;           // the electronic noise table, complex values interleaved
+    std::vector<unsigned char> logLut_;  // indexed by a float's top 17 bits, from lutFirst_ to lutLast_
+    std::uint32_t lutFirst_ = 0;
+    std::uint32_t lutLast_ = 0;
 };
 
 }  // namespace sonopilot::sim
