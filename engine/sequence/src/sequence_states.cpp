@@ -32,7 +32,8 @@ constexpr double kScoreNearMm = 0.75;     // y: the best score is taken this clo
 constexpr double kScoreWindowMm = 0.15;   // y, last pass: the score is averaged this far either side
 constexpr double kArrivedAlongMm = 0.05;  // y: the setpoint is at the peak this close to it
 constexpr double kArrivedAboutRad = 0.1 * kDeg;  // z: likewise
-constexpr int kPeakFrames = 5;        // y, last pass: frames at the peak that may show the paper's 80%
+constexpr double kNearSkinMm = 4.0;   // surface path: the last part of each step down is at approach speed
+constexpr int kPeakFrames = 20;       // y, last pass: frames at the peak (a heartbeat) that may show the 80%
 constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
 constexpr double kMaxCrossMm = 15.0;  // or after this far across it
 constexpr int kMaxRecentres = 2;
@@ -165,7 +166,10 @@ void ProbeSequence::runSurfacePath(const SequenceInput& in, SequenceOutput& out)
             }
             break;
         case Phase::Down: {
-            const double step = params_.approachSpeedMmS * dtS_;
+            // Down at the moving speed to a few millimetres above where the skin was at the last point (the
+            // neck is a near-straight cylinder along the path), then at the approach speed until contact.
+            const bool farAbove = travelMm_ < params_.surfaceUpMm - kNearSkinMm;
+            const double step = (farAbove ? params_.moveSpeedMmS : params_.approachSpeedMmS) * dtS_;
             cmd_ = translated(cmd_, {0.0, 0.0, step});
             travelMm_ += step;
             if (touchedSkin(in)) {

@@ -44,6 +44,7 @@ constexpr double kWhiteAmplitude = 3.0;  // envelope shown as white
 constexpr double kDisplayGamma = 1.8;    // the scanner's grey map over the log-compressed range
 constexpr double kScattererCellMm = 0.07;
 constexpr double kInvStriationMm = 1.0 / 0.9;  // the muscle's striations: one per 0.9 mm of depth
+constexpr double kNegligibleExponent = 30.0;   // exp(-30) = 1e-13: a specular echo that small is left out
 constexpr std::size_t kNoiseEntries = std::size_t{1} << 16U;  // electronic noise table, complex values
 
 inline std::uint64_t mix(std::uint64_t x) {
@@ -465,10 +466,14 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                         if (std::abs(li) < 3.0 || std::abs(ma) < 3.0) {
                             const double cosTheta =
                                 std::min(1.0, std::abs(g0 + dp * g1) / std::max(1e-6, rho));
-                            const double facing =
-                                std::exp(-2.0 * (1.0 - cosTheta) / (kSpecularWidthRad * kSpecularWidthRad));
-                            spec += static_cast<float>(facing * (kSpecularLi * std::exp(-li * li) +
-                                                                 kSpecularMa * std::exp(-ma * ma)));
+                            const double away =
+                                2.0 * (1.0 - cosTheta) / (kSpecularWidthRad * kSpecularWidthRad);
+                            if (away < kNegligibleExponent) {  // else the interface faces away: no echo
+                                const double echo =
+                                    (std::abs(li) < 3.0 ? kSpecularLi * std::exp(-li * li) : 0.0) +
+                                    (std::abs(ma) < 3.0 ? kSpecularMa * std::exp(-ma * ma) : 0.0);
+                                spec += static_cast<float>(std::exp(-away) * echo);
+                            }
                         }
                     }
                     if (segment.bone) {
