@@ -257,6 +257,40 @@ private slots:
         QCOMPARE(p.holdLowFrames, 30);
     }
 
+    void theNextSearchAngleSaysWhetherAPartialCcaWasSeen_data() {
+        QTest::addColumn<bool>("partial");
+        QTest::newRow("a partial CCA along the path") << true;
+        QTest::newRow("nothing along the path") << false;
+    }
+    void theNextSearchAngleSaysWhetherAPartialCcaWasSeen() {
+        QFETCH(bool, partial);
+        Script s;
+        s.reachContact();
+        // The surface path: each step up and forward sees nothing, then a frame shows the skin again.
+        for (int step = 0; step < 10 && s.seq.state() == State::SurfacePath; ++step) {
+            s.run(1.5, false);
+            (void)s.cycle(s.image(true, true));
+            s.run(0.5, false);
+        }
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        const std::uint32_t firstScan = s.seq.scanEpoch();
+        // The first angle's scan: tissue, no vessel, and (or not) the analysis' partial-CCA locus.
+        for (int k = 0; k < 60 * 200 && s.seq.scanEpoch() == firstScan; ++k) {
+            std::optional<ImageFeedback> f;
+            if (k % 10 == 0) {
+                f = s.image(true);
+                f->partialCca = partial;
+                f->scanEpoch = s.seq.scanEpoch();
+            }
+            (void)s.cycle(f);
+        }
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        QVERIFY(s.seq.scanEpoch() != firstScan);
+        const std::string reason = s.seq.lastReason();
+        QVERIFY2(reason.find("angle 2 of") != std::string::npos, reason.c_str());
+        QCOMPARE(reason.find("partial CCA") != std::string::npos, partial);
+    }
+
     void startIsRefusedWhileTheRobotIsNotReady() {
         Script s;
         s.seq.start(s.t);

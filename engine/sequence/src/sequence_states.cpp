@@ -207,6 +207,10 @@ void ProbeSequence::runSurfacePath(const SequenceInput& in, SequenceOutput& out)
 }
 
 void ProbeSequence::beginCcaSearch(double tS, bool nextAngle) {
+    // A partial CCA (a wide locus of a small dark zone) seen along the path says the artery crosses it at an
+    // angle: the reason for the next angle says so.
+    const bool partial = nextAngle && partialSeen_;
+    partialSeen_ = false;
     if (nextAngle) {
         ++yawIndex_;
         scanDirection_ = -scanDirection_;  // scan back along the path at the new angle
@@ -218,8 +222,9 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle) {
     yawRad_ = yawFor(yawIndex_, params_.yawStepDeg);
     ++scanEpoch_;
     followDepthMm_.reset();
-    enter(State::CcaSearch, tS, "scanning the path at %+.0f deg (angle %d of %d)", yawRad_ / kDeg,
-          anglesTried_, params_.maxSearchAngles);
+    enter(State::CcaSearch, tS, "scanning the path at %+.0f deg (angle %d of %d)%s", yawRad_ / kDeg,
+          anglesTried_, params_.maxSearchAngles,
+          partial ? "; a partial CCA was seen: artery and probe not parallel" : "");
     setPhase(Phase::ToStart);
 }
 
