@@ -272,6 +272,14 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         // The frame outside the image area is the scanner's black; every frame writes only the area.
         frame_.grey = cv::Mat::zeros(h, spec_.width, CV_8UC1);
         frame_.envelope = cv::Mat::zeros(h, spec_.width, CV_32FC1);
+    } else if (frame_.grey.u != nullptr && CV_XADD(&frame_.grey.u->refcount, 0) > 1) {  // an atomic read
+        // The last frame's pixels left with a caller that still holds them: render into fresh ones (a new
+        // cv::Mat: assigning cv::Mat::zeros would write into the shared pixels).
+        frame_.grey = cv::Mat(h, spec_.width, CV_8UC1, cv::Scalar(0));
+    } else {
+        // Reused: the bands beside the image area black again, whatever a caller drew there.
+        frame_.grey.colRange(0, area.x).setTo(0);
+        frame_.grey.colRange(area.x + w, spec_.width).setTo(0);
     }
     beamDepth_.resize(static_cast<std::size_t>(h));
     beamAmp_.resize(static_cast<std::size_t>(h));

@@ -27,7 +27,7 @@ devices::ReadResult SimUltrasoundSource::next() {
     last_.planeOffsetMm = f.planeOffsetMm;
     last_.planeAngleRad = f.planeAngleRad;
     last_.imageArea = f.imageArea;
-    r.frame.grey = f.grey.clone();  // the frame leaves the source; the renderer reuses its buffer
+    r.frame.grey = f.grey;  // shared: the renderer draws the next frame into fresh pixels while this is held
     r.status = devices::ReadStatus::Ok;
     return r;
 }

@@ -34,7 +34,9 @@ public:
     [[nodiscard]] const ProbeSpec& spec() const noexcept { return spec_; }
 
     /// Renders the frame the probe at `pose` sees of `subject` at time `tS`. The result stays valid until the
-    /// next call. Deterministic: the same subject, pose and time give the same pixels.
+    /// next call; its grey pixels may be kept beyond it (a copy of the cv::Mat header shares them, and the
+    /// next call then renders into fresh ones). Deterministic: the same subject, pose and time give the same
+    /// pixels.
     const RenderedFrame& render(const Subject& subject, const ProbePose& pose, double tS);
 
 private:
