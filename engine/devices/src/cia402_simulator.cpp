@@ -70,8 +70,12 @@ void Cia402Simulator::boot(Drive& d) {
 }
 
 void Cia402Simulator::send(const can_frame& f) {
-    if (!busOff_) {
-        (void)bus_.send(f);
+    send(std::span<const can_frame>(&f, 1));
+}
+
+void Cia402Simulator::send(std::span<const can_frame> frames) {
+    if (!busOff_ && !frames.empty()) {
+        (void)bus_.send(frames);
     }
 }
 
@@ -364,9 +368,7 @@ void Cia402Simulator::handleSync(double nowS) {
         out.len = static_cast<std::uint8_t>(at);
         tpdos[count++] = out;
     }
-    if (!busOff_ && count > 0) {
-        (void)bus_.send(std::span<const can_frame>(tpdos.data(), count));
-    }
+    send(std::span<const can_frame>(tpdos.data(), count));
 }
 
 void Cia402Simulator::injectFault(int drive, std::uint16_t emcyCode) {

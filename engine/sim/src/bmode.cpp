@@ -434,7 +434,8 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                     beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * segment.amp;
                     beamSpec_[static_cast<std::size_t>(i)] = 0.0F;
                 }
-            } else if (segment.muscle && !segment.nearCca && !segment.air && !segment.bone) {
+            } else if (segment.muscle &&
+                       !segment.bone) {  // describeSegment: no muscle near the CCA or in air
                 for (int i = v; i < end; ++i) {
                     // The sternocleidomastoid's fascicles: striations parallel to the skin.
                     const double dp = beamDepth_[static_cast<std::size_t>(i)];
@@ -446,12 +447,8 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
             } else {
                 for (int i = v; i < end; ++i) {
                     const double dp = beamDepth_[static_cast<std::size_t>(i)];
-                    float amp = segment.amp;
+                    float amp = segment.amp;  // muscle here is under bone, whose echo replaces it
                     float spec = 0.0F;
-                    if (segment.muscle) {
-                        amp = kMuscle *
-                              (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, dp)) * kInvStriationMm));
-                    }
                     if (segment.air && !inAir) {
                         spec += kAirInterface;
                         inAir = true;

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <span>
 #include <vector>
 
 #include "sonopilot/devices/canopen.hpp"
@@ -107,6 +108,7 @@ private:
     void fault(Drive& d, std::uint16_t code);
     [[nodiscard]] std::uint32_t read(const Drive& d, canopen::Object o) const;
     void send(const can_frame& f);
+    void send(std::span<const can_frame> frames);  ///< in one batch; nothing passes a bus-off controller
 
     SocketCanTransport bus_;
     DriveModel model_;
