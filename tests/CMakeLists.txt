@@ -54,5 +54,6 @@ sonopilot_test(test_canopen SOURCES unit/test_canopen.cpp LIBS Sonopilot::Device
 sonopilot_test(test_control_loop SOURCES unit/test_control_loop.cpp LIBS Sonopilot::Runtime LABELS unit engine)
 sonopilot_test(test_sim_plant SOURCES unit/test_sim_plant.cpp LIBS Sonopilot::Runtime Sonopilot::Sim LABELS unit engine)
 sonopilot_test(test_sequence SOURCES unit/test_sequence.cpp LIBS Sonopilot::Sequence LABELS unit engine)
+sonopilot_test(test_auto_gain SOURCES unit/test_auto_gain.cpp LIBS Sonopilot::Runtime LABELS unit engine)
 sonopilot_test(test_scan SOURCES integration/test_scan.cpp LIBS Sonopilot::Runtime LABELS integration)
 sonopilot_test(test_joystick SOURCES unit/test_joystick.cpp LIBS Sonopilot::Runtime SDL2::SDL2 LABELS unit engine)

@@ -230,11 +230,21 @@ private slots:
         QVERIFY2(r.latency.quantile(0.5) < 50.0, qPrintable(QString::number(r.latency.quantile(0.5))));
     }
 
-    // The issue's cohort test: a default 30-subject cohort headless, in the default configuration (the
-    // CANopen drive simulator), at least 95% success, and every run inside the safety limits (no command the
-    // limiter had to reject, the contact force under its limit).
-    void aDefaultCohortIsHeldWithinTheLimits() {
-        const auto subjects = sim::drawCohort(30, 1, false);
+    // The issue's cohort tests, headless, in the default configuration (the CANopen drive simulator): every
+    // run inside the safety limits (no command the limiter had to reject, the contact force under its limit),
+    // and a success rate. The default cohort must reach the issue's 95%. The hard cohort's row is not the
+    // issue's 85%, which is not reached (docs/sequence.md, "Where it stands"): it guards the 9 of 30 reached
+    // (6 before the auto gain), with room for two, so that a change that loses ground there fails.
+    void cohortsAreHeldWithinTheLimits_data() {
+        QTest::addColumn<bool>("hard");
+        QTest::addColumn<int>("minSuccess");
+        QTest::newRow("default 30, the issue's 95%") << false << 29;  // 95% of 30 is 28.5
+        QTest::newRow("hard 30, a guard at 23% (the issue asks 85%)") << true << 7;
+    }
+    void cohortsAreHeldWithinTheLimits() {
+        QFETCH(bool, hard);
+        QFETCH(int, minSuccess);
+        const auto subjects = sim::drawCohort(30, 1, hard);
         const auto reports = runtime::runScans(subjects, config::Config{}, {}, 2);
         const double limitN = motion::defaultLimits(motion::Mechanism::Ups).maxForceN;
         int success = 0;
@@ -247,7 +257,7 @@ private slots:
         }
         qInfo("%s", runtime::summarise(lines).dump().c_str());
         QCOMPARE(reports.size(), std::size_t{30});
-        QVERIFY2(success >= 29, qPrintable(QString("%1 of 30").arg(success)));  // 95% of 30 is 28.5
+        QVERIFY2(success >= minSuccess, qPrintable(QString("%1 of 30").arg(success)));
     }
 };
 

@@ -363,6 +363,25 @@ const Schema& Schema::builtin() {
                .nullable = true,
                .description =
                    "Pixel spacing of the B-mode image in mm per pixel; null: unknown, mm results are null."});
+        s.add({.key = "ultrasound.auto_gain",
+               .type = T::Bool,
+               .defaultValue = true,
+               .description =
+                   "Set the scanner's gain and TGC once the probe is on the skin, where the source "
+                   "takes them (the virtual scanner does; a frame grabber or replay does not)."});
+        s.add(number("ultrasound.auto_gain_target_grey", 60.0, 10.0, 200.0,
+                     "Auto gain: grey level of the tissue's 80th percentile at every depth."));
+        s.add(number("ultrasound.auto_gain_tolerance_db", 6.0, 0.5, 20.0,
+                     "Auto gain: how far from the target either depth may stay untouched (the preset is "
+                     "the sonographer's, changed only where the image is clearly too dark or too bright)."));
+        s.add(integer(
+            "ultrasound.auto_gain_settle_frames", 4, 0, 50,
+            "Auto gain: frames of each touch of the skin it does not measure (the face settling in)."));
+        s.add(integer("ultrasound.auto_gain_average_frames", 3, 1, 20,
+                      "Auto gain: frames whose tissue levels are averaged for each step."));
+        s.add(number("ultrasound.auto_gain_max_lift_db", 12.0, 0.0, 40.0,
+                     "Auto gain: most gain it adds or takes at any depth, over the scanner's preset (more "
+                     "lifts the receiver's noise into the lumen)."));
         return s;
     }();
     return schema;

@@ -7,7 +7,35 @@ namespace {
 constexpr log::Category kLog{"runtime"};
 }
 
-AnalysisStage::AnalysisStage(ultrasound::AnalysisParams params) : analyzer_(params) {}
+AnalysisStage::AnalysisStage(ultrasound::AnalysisParams params, ultrasound::AutoGainParams gain)
+    : analyzer_(params), gain_(gain) {}
+
+sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
+                                               devices::UltrasoundSource& source, double analysedS,
+                                               const sequence::AnalysisCue& cue) {
+    sequence::ImageFeedback feedback = process(frame, source.spacingMm(), analysedS, cue);
+    if (last_ == nullptr || !source.takesImagingSettings()) {
+        return feedback;
+    }
+    const auto before = gain_.phase();
+    if (const auto setting = gain_.update(frame.frame.grey, *last_)) {
+        if (source.setImaging({.gainDb = setting->gainDb, .tgcDbPerCm = setting->tgcDbPerCm})) {
+            analyzer_.setNoiseGrey(gain_.noiseGrey());
+        } else {
+            kLog.log(log::Level::Warn, "the B-mode source refused gain and TGC settings");
+        }
+    }
+    if (before != gain_.phase() && gain_.phase() == ultrasound::AutoGain::Phase::Settled) {
+        const auto& g = gain_.setting();
+        const auto& b = gain_.lastLevels();
+        kLog.log(log::Level::Info,
+                 "auto gain settled after %d frames: gain %+.1f dB, TGC %+.2f dB/cm over the preset "
+                 "(tissue at grey %.0f at %.0f mm, %.0f at %.0f mm)",
+                 gain_.framesUsed(), g.gainDb, g.tgcDbPerCm, b.upperGrey, b.upperDepthMm, b.lowerGrey,
+                 b.lowerDepthMm);
+    }
+    return feedback;
+}
 
 sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
                                                std::optional<double> spacingMm, double analysedS,

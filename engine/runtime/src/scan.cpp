@@ -187,7 +187,9 @@ void judge(ScanReport& r, ScanRig& rig, const sim::Subject& subject, const Tally
     r.latency = rig.pilot().latency();
     r.planeOffsetMm = rig.source().lastFrame().planeOffsetMm;
     r.intimaScore = tally.heldScore();
-    r.bestAchievable = bestAchievableIntima(subject);
+    r.gainDb = rig.source().imaging().gainDb;
+    r.tgcDbPerCm = rig.source().imaging().tgcDbPerCm;
+    r.bestAchievable = bestAchievableIntima(subject, rig.source().imaging());
     // The held vessel is the CCA when the image plane passes through the artery's axis and the vessel the
     // analysis holds lies at the artery's depth under the probe.
     const auto& newest = rig.pilot().newestImage();
@@ -267,7 +269,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
             nextFrameS += frameS;
             clock.t = t;
             if (auto frame = rig.acquire()) {
-                const auto feedback = rig.analysis().process(*frame, rig.source().spacingMm(),
+                const auto feedback = rig.analysis().process(*frame, rig.source(),
                                                              t + options.analysisLatencyS, rig.pilot().cue());
                 const sim::RenderedFrame& truth = rig.source().lastFrame();
                 pending.push_back({t + options.analysisLatencyS, feedback, truth.planeOffsetMm,
@@ -332,7 +334,7 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
             clock.sleepUntil(next);
             if (auto frame = rig.acquire()) {
                 const auto feedback =
-                    rig.analysis().process(*frame, rig.source().spacingMm(), clock.nowS(), rig.pilot().cue());
+                    rig.analysis().process(*frame, rig.source(), clock.nowS(), rig.pilot().cue());
                 // Thread-bridging: the analysis worker publishes, the control thread takes the newest.
                 rig.pilot().results().publish(feedback);
                 tally.score(feedback);
@@ -386,7 +388,8 @@ ScanRig::ScanRig(const sim::Subject& subject, const config::Config& config, cons
     control.realtimePriority = control.realtimePriority && realtime;  // headless, the runner steps the loop
     loop_ = std::make_unique<ControlLoop>(*robot_, *limiter_, clock, control);
     loop_->setPilot(pilot_.get());
-    analysis_ = std::make_unique<AnalysisStage>();
+    analysis_ = std::make_unique<AnalysisStage>(ultrasound::AnalysisParams{},
+                                                ultrasound::autoGainParamsFromConfig(config));
 }
 
 ScanRig::~ScanRig() = default;
@@ -451,6 +454,8 @@ nlohmann::json ScanReport::toJson() const {
             {"max_indentation_mm", r2(maxIndentationMm)},
             {"limiter_rejections", limiterRejections},
             {"corrupt_frames", corruptFrames},
+            {"gain_db", std::round(gainDb * 10.0) / 10.0},
+            {"tgc_db_per_cm", std::round(tgcDbPerCm * 100.0) / 100.0},
             {"latency_p50_ms", r2(latency.quantile(0.5))},
             {"latency_p99_ms", r2(latency.quantile(0.99))}};
 }
@@ -484,8 +489,9 @@ nlohmann::json summarise(const std::vector<nlohmann::json>& reports) {
               {"failures", failures}}}};
 }
 
-int bestAchievableIntima(const sim::Subject& subject) {
+int bestAchievableIntima(const sim::Subject& subject, const devices::ImagingSettings& imaging) {
     sim::BModeRenderer renderer;
+    renderer.setReceiveGain(imaging.gainDb, imaging.tgcDbPerCm);
     ultrasound::BModeAnalyzer analyzer;
     int best = 0;
     for (const double press : {1.0, 2.0, 3.0, 5.0}) {

@@ -327,10 +327,13 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         }
     }
     const double rigidSpanMm = 2.0 * rOuterMm;
+    receiveGain_.resize(static_cast<std::size_t>(h));
     for (int v = 0; v < h; ++v) {
         const double d = (v + 0.5) * dz;
+        const double receive = std::pow(10.0, (receiveGainDb_ + receiveTgcDbPerCm_ * d / 10.0) / 20.0);
+        receiveGain_[static_cast<std::size_t>(v)] = static_cast<float>(receive);
         rowGain_[static_cast<std::size_t>(v)] =
-            static_cast<float>(gain * std::exp(-alphaNp * 2.0 * (d / 10.0) * spec_.frequencyMhz));
+            static_cast<float>(receive * gain * std::exp(-alphaNp * 2.0 * (d / 10.0) * spec_.frequencyMhz));
         const double decayDepth = d < rigidFromMm ? d : std::max(rigidFromMm, d - rigidSpanMm);
         rowGain_[static_cast<std::size_t>(h + v)] =
             static_cast<float>(std::exp(-decayDepth / kDeformationDepthMm));
@@ -531,7 +534,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         const std::size_t start = (xorshift(noiseState) >> 16U) % kNoiseEntries;
         auto* env = frame_.envelope.ptr<float>(v) + area.x;
         envelopeRow(reinterpret_cast<const float*>(blurred_.ptr<cv::Vec2f>(v)),  // NOLINT: interleaved floats
-                    noise_.data() + 2 * start, noise, w, env);
+                    noise_.data() + 2 * start, noise * receiveGain_[static_cast<std::size_t>(v)], w, env);
         auto* grey = frame_.grey.ptr<unsigned char>(v) + area.x;
         for (int col = 0; col < w; ++col) {
             std::uint32_t bits = 0;

@@ -1,5 +1,7 @@
 #include "sonopilot/sim/ultrasound_source.hpp"
 
+#include <cmath>
+
 #include "sonopilot/core/errors.hpp"
 
 namespace sonopilot::sim {
@@ -30,6 +32,15 @@ devices::ReadResult SimUltrasoundSource::next() {
     r.frame.grey = f.grey;  // shared: the renderer draws the next frame into fresh pixels while this is held
     r.status = devices::ReadStatus::Ok;
     return r;
+}
+
+bool SimUltrasoundSource::setImaging(const devices::ImagingSettings& settings) {
+    if (!std::isfinite(settings.gainDb) || !std::isfinite(settings.tgcDbPerCm)) {
+        throw UsageError("imaging settings must be finite");
+    }
+    imaging_ = settings;
+    renderer_.setReceiveGain(settings.gainDb, settings.tgcDbPerCm);
+    return true;
 }
 
 devices::DeviceStatus SimUltrasoundSource::probe(const std::string& subjectPath) {

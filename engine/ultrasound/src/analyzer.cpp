@@ -67,7 +67,8 @@ const FrameAnalysis& BModeAnalyzer::analyze(const cv::Mat& grey, std::optional<d
     r.spacingMm = g.spacingMm;
     r.spacingKnown = g.spacingKnown;
 
-    detail::detectContact(g, params_, ws_->area.noiseFloor, ws_->contact, r.contact, r.partialContact);
+    detail::detectContact(g, params_, std::max(ws_->area.noiseFloor, noiseGrey_), ws_->contact, r.contact,
+                          r.partialContact);
     detail::detectCca(g, params_, followDepthMm_, avoidDepthMm_, ws_->cca, r.cca);
     if (r.cca.cca && g.spacingKnown) {
         r.cca.diameterMm = r.cca.diameterPx * g.spacingMm;

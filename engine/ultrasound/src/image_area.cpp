@@ -14,18 +14,6 @@ namespace {
 
 constexpr int kSample = 4;  // rows (columns) sampled for the column (row) counts
 
-int percentile(const std::array<int, 256>& histogram, int total, double q) {
-    const auto target = static_cast<int>(q * total);
-    int acc = 0;
-    for (int v = 0; v < 256; ++v) {
-        acc += histogram[static_cast<std::size_t>(v)];
-        if (acc > target) {
-            return v;
-        }
-    }
-    return 255;
-}
-
 // Longest run of indices where counts[i] >= need, bridging gaps of up to maxGap.
 std::pair<int, int> longestRun(const std::vector<int>& counts, int need, int maxGap) {
     int bestStart = -1;
@@ -66,8 +54,8 @@ ImageArea detectImageArea(const cv::Mat& grey, const AnalysisParams& params, Are
         }
     }
     // Background: the 10th percentile (captures are framed in black); content: the 80th.
-    const int background = percentile(ws.histogram, total, 0.10);
-    const int content = percentile(ws.histogram, total, 0.80);
+    const int background = histogramPercentile(ws.histogram, total, 0.10);
+    const int content = histogramPercentile(ws.histogram, total, 0.80);
     ws.noiseFloor = background + 3;
     if (content - background < 6) {
         return area;  // blank or saturated: nothing to find

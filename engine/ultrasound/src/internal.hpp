@@ -130,6 +130,19 @@ inline void accumulate(const unsigned char* __restrict row, int n, float* __rest
     return s / static_cast<double>(end - begin);
 }
 
+/// The grey level below which a fraction q of a 256-bin histogram's `total` counts lie.
+[[nodiscard]] inline int histogramPercentile(const std::array<int, 256>& histogram, int total, double q) {
+    const auto target = static_cast<int>(q * total);
+    int acc = 0;
+    for (int v = 0; v < 256; ++v) {
+        acc += histogram[static_cast<std::size_t>(v)];
+        if (acc > target) {
+            return v;
+        }
+    }
+    return 255;
+}
+
 /// Median of up to scratch.size() values, reordering the scratch copy only.
 [[nodiscard]] inline float median(std::vector<float>& scratch, std::size_t n) {
     if (n == 0) {

@@ -9,6 +9,14 @@
 
 namespace sonopilot::devices {
 
+/// Receive gain the engine may set on a scanner that takes it (as PLUS's imaging parameters do for research
+/// scanners), on top of the scanner's own preset: an overall gain and a time-gain-compensation slope. Both
+/// amplify the receiver's noise with the echoes, so they cannot show what lies below the noise.
+struct ImagingSettings {
+    double gainDb = 0.0;      ///< added to the preset's gain, dB
+    double tgcDbPerCm = 0.0;  ///< added to the preset's TGC, dB per cm of depth
+};
+
 class UltrasoundSource {
 public:
     UltrasoundSource() = default;
@@ -25,6 +33,11 @@ public:
     [[nodiscard]] virtual ReadResult next() = 0;
     /// Pixel spacing of the frames in mm, where the source knows it.
     [[nodiscard]] virtual std::optional<double> spacingMm() const = 0;
+    /// Whether the engine can set gain and TGC (a scanner's research interface can; a frame grabber or a
+    /// replay cannot, and its images are analysed at whatever gain they have).
+    [[nodiscard]] virtual bool takesImagingSettings() const { return false; }
+    /// Applies from the next frame on; false where the source does not take settings (nothing changes).
+    [[nodiscard]] virtual bool setImaging(const ImagingSettings& /*settings*/) { return false; }
 };
 
 }  // namespace sonopilot::devices

@@ -67,7 +67,9 @@ struct ScanReport {
     double maxIndentationMm = 0.0;
     std::uint64_t limiterRejections = 0;
     std::uint64_t corruptFrames = 0;
-    LatencyStats latency;  ///< frame to setpoint
+    double gainDb = 0.0;      ///< the receive gain the auto gain set over the subject's preset
+    double tgcDbPerCm = 0.0;  ///< and its TGC slope
+    LatencyStats latency;     ///< frame to setpoint
 
     [[nodiscard]] nlohmann::json toJson() const;
 };
@@ -126,7 +128,8 @@ private:
 [[nodiscard]] nlohmann::json summarise(const std::vector<nlohmann::json>& reports);
 
 /// The best intima score the analysis gives on this subject: on the artery's axis, aligned with it, at a few
-/// presses. The reference for "at least half the best achievable".
-[[nodiscard]] int bestAchievableIntima(const sim::Subject& subject);
+/// presses, at the receive gain the run settled on. The reference for "at least half the best achievable".
+[[nodiscard]] int bestAchievableIntima(const sim::Subject& subject,
+                                       const devices::ImagingSettings& imaging = {});
 
 }  // namespace sonopilot::runtime

@@ -39,8 +39,19 @@ public:
     /// pixels.
     const RenderedFrame& render(const Subject& subject, const ProbePose& pose, double tS);
 
+    /// Receive gain set on the scanner over the subject's preset (`gain_db` and the built-in TGC): an overall
+    /// gain and a TGC slope in dB per cm of depth. It amplifies the electronic noise with the echoes (the
+    /// noise is 60 dB below white at the preset, whatever the preset's gain: the model's noise is the
+    /// display's floor there), so more gain cannot show tissue that lies below the noise.
+    void setReceiveGain(double gainDb, double tgcDbPerCm) {
+        receiveGainDb_ = gainDb;
+        receiveTgcDbPerCm_ = tgcDbPerCm;
+    }
+
 private:
     ProbeSpec spec_;
+    double receiveGainDb_ = 0.0;
+    double receiveTgcDbPerCm_ = 0.0;
     RenderedFrame frame_;
     cv::Mat field_;       // CV_32FC2 complex scatterer field, transposed (a row per beam line)
     cv::Mat transposed_;  // after the point-spread function, still transposed
@@ -48,6 +59,8 @@ private:
     cv::Mat axialKernel_;
     cv::Mat lateralKernel_;
     std::vector<float> rowGain_;
+    std::vector<float> receiveGain_;  // per row: the receive gain set on the scanner, for the noise
+
     std::vector<double> beamDepth_;      // per beam line: each sample's undeformed depth
     std::vector<float> beamAmp_;         // its scattering amplitude (gain, attenuation and shadow applied)
     std::vector<float> beamSpec_;        // its coherent (specular) echo

@@ -30,6 +30,10 @@ public:
     [[nodiscard]] std::string_view backend() const override { return "sim"; }
     [[nodiscard]] devices::ReadResult next() override;
     [[nodiscard]] std::optional<double> spacingMm() const override { return renderer_.spec().pixelMm(); }
+    /// The virtual scanner takes gain and TGC, as a research scanner's interface does.
+    [[nodiscard]] bool takesImagingSettings() const override { return true; }
+    [[nodiscard]] bool setImaging(const devices::ImagingSettings& settings) override;
+    [[nodiscard]] const devices::ImagingSettings& imaging() const noexcept { return imaging_; }
     /// The last rendered frame with its ground truth (plane offset, indentation, contact).
     [[nodiscard]] const RenderedFrame& lastFrame() const noexcept { return last_; }
 
@@ -43,6 +47,7 @@ private:
     ProbePose pose_;
     std::shared_ptr<VirtualPatient> patient_;
     RenderedFrame last_;
+    devices::ImagingSettings imaging_;
     std::uint64_t index_ = 0;
     Clock* clock_;  // not owned
 };

@@ -35,6 +35,10 @@ public:
     /// Pass over a valid lumen at this depth (same tolerance) while another is valid: a vessel the caller has
     /// rejected (the IJV above the CCA). nullopt: none.
     void setAvoidDepth(std::optional<double> depthMm) noexcept { avoidDepthMm_ = depthMm; }
+    /// The grey level the receiver's noise reaches at the scanner's present gain (AutoGain::noiseGrey):
+    /// tissue is visible only above it, so that a lifted probe's amplified noise is not taken for skin
+    /// contact.
+    void setNoiseGrey(int grey) noexcept { noiseGrey_ = grey; }
     /// Forget the previous frame (a new stream), so the next contact difference is not against a stale frame.
     void resetStream();
 
@@ -50,6 +54,7 @@ private:
     std::optional<cv::Rect> fixedArea_;
     std::optional<double> followDepthMm_;
     std::optional<double> avoidDepthMm_;
+    int noiseGrey_ = 0;
     FrameAnalysis result_;
     std::unique_ptr<detail::Workspace> ws_;
 };

@@ -1,0 +1,108 @@
+#pragma once
+// Automatic gain and time-gain compensation, as a scanner's "auto optimise" does it once the probe is on the
+// skin: tissue should look equally bright at every depth, whatever the patient's attenuation and the preset's
+// gain. The seed paper's thresholds (section III) are relative to the image, but below a few grey levels the
+// speckle is clipped to black and nothing relative is left; a sonographer would raise the gain first.
+//
+// Two depth bands of the image area are measured, the upper (from 3 mm below the face to 45% of the depth)
+// and the lower (55% to 90%), each by a high percentile of its pixels: a dark lumen or shadow may cover most
+// of a band without lowering it, while speckle's bright half sets it. Their errors against the target give an
+// overall gain step and a TGC slope step (dB through the display's dynamic range). The controller starts at
+// the first frame in full contact, measures on contact frames only (not the first few of a touch, and each
+// step on the mean of a few frames), and settles once both bands are within the tolerance (or after a frame
+// budget); then it holds, so that the gain does not move under the intima search's scores. Where the
+// receiver's noise is what makes a band dark, more gain only lifts the noise: the lift is capped, and the
+// image is analysed as it is.
+
+#include <optional>
+
+#include <opencv2/core/mat.hpp>
+
+#include "sonopilot/ultrasound/results.hpp"
+
+namespace sonopilot::config {
+class Config;
+}
+
+namespace sonopilot::ultrasound {
+
+struct AutoGainParams {
+    bool enabled = true;
+    /// The bands' target, grey level of their `percentile`. 60 is the middle of the real development images'
+    /// upper band (43-107 at the 80th percentile, `../shared/data/carotid-cy`).
+    double targetGrey = 60.0;
+    double percentile = 0.80;
+    /// The display's map from echo level to grey: log compression over this range, then this gamma
+    /// (grey = 255 ((dB + range) / range)^gamma), so that a grey level can be read back as dB.
+    double dynamicRangeDb = 60.0;
+    double displayGamma = 1.8;
+    /// Either band may stay this far from the target untouched: the preset is the sonographer's, changed only
+    /// where the image is clearly too dark or too bright. With 2 dB the default cohort's images changed
+    /// enough to cost 3 of its 30 holds, and with 4 dB a typical subject's deep band (darker than its upper
+    /// one, as in the real images) still moved its gain; 6 dB leaves the default cohort's presets alone.
+    double toleranceDb = 6.0;
+    int maxFrames = 40;         ///< contact frames measured to settle in; then it holds wherever it got to
+    int settleFrames = 4;       ///< frames of each touch not measured: the face still settling into the skin
+    int averageFrames = 3;      ///< frames whose levels are averaged for each step
+    double stepFraction = 0.8;  ///< of the measured error applied per frame (the bands clip, so it iterates)
+    double maxStepDb = 12.0;
+    /// |gain + TGC x depth| anywhere in the image, over the preset. More lifts the receiver's noise into the
+    /// lumen, and into the frames of a lifted probe, which then look like tissue: at +12 dB the noise shows
+    /// at about grey 14 where the preset shows it black, at +24 dB at grey 50.
+    double maxLiftDb = 12.0;
+};
+
+/// From `ultrasound.auto_gain*`.
+[[nodiscard]] AutoGainParams autoGainParamsFromConfig(const config::Config& config);
+
+/// The receive gain the controller asks of the scanner, over its preset.
+struct GainSetting {
+    double gainDb = 0.0;
+    double tgcDbPerCm = 0.0;
+};
+
+struct BandLevels {
+    double upperGrey = 0.0;
+    double lowerGrey = 0.0;
+    double upperDepthMm = 0.0;  ///< the bands' centres below the face
+    double lowerDepthMm = 0.0;
+};
+
+/// The two bands' levels in the frame's image area (spacing in mm per pixel).
+[[nodiscard]] BandLevels measureBands(const cv::Mat& grey, const cv::Rect& area, double spacingMm,
+                                      double percentile);
+
+class AutoGain {
+public:
+    enum class Phase { Waiting, Adjusting, Settled };
+
+    explicit AutoGain(AutoGainParams params = {});
+
+    /// Feeds one analysed frame; returns the setting to apply from the next frame on, when it changes.
+    [[nodiscard]] std::optional<GainSetting> update(const cv::Mat& grey, const FrameAnalysis& analysis);
+    /// Starts over from the preset (a new patient, or the operator asks again).
+    void restart();
+
+    [[nodiscard]] Phase phase() const noexcept { return phase_; }
+    [[nodiscard]] const GainSetting& setting() const noexcept { return setting_; }
+    [[nodiscard]] const BandLevels& lastLevels() const noexcept { return levels_; }
+    [[nodiscard]] int framesUsed() const noexcept { return frames_; }
+    /// The grey level the receiver's noise reaches at the present setting where it lifts the noise (the
+    /// level one pixel in five of the noise passes at the preset, lifted by the largest lift in the image);
+    /// 0 at or below the preset.
+    [[nodiscard]] int noiseGrey() const noexcept { return noiseGrey_; }
+
+private:
+    AutoGainParams params_;
+    Phase phase_ = Phase::Waiting;
+    GainSetting setting_;
+    BandLevels levels_;
+    int frames_ = 0;
+    int noiseGrey_ = 0;
+    int contactRun_ = 0;  // consecutive frames in contact
+    BandLevels sum_;      // levels summed over the frames of the present step
+    int summed_ = 0;
+    bool skipNext_ = false;  // the frame after a change may have been formed before it took effect
+};
+
+}  // namespace sonopilot::ultrasound

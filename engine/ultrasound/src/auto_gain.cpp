@@ -1,0 +1,154 @@
+#include "sonopilot/ultrasound/auto_gain.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "internal.hpp"
+#include "sonopilot/core/config.hpp"
+
+namespace sonopilot::ultrasound {
+namespace {
+
+constexpr double kSkipBelowFaceMm = 3.0;  // the skin's reverberation and the gel
+constexpr int kRowStep = 2;               // every other row and column: 1/4 of the pixels is plenty
+// One pixel in five of complex Gaussian noise lies this far above its rms level (P(|n| > r) = e^(-r^2/2)
+// with r = 1.79): where the preset's display floor sits, so that the preset shows the noise black.
+constexpr double kNoiseTailDb = 5.1;
+
+double bandPercentile(const cv::Mat& grey, const cv::Rect& area, int y0, int y1, double q) {
+    std::array<int, 256> histogram{};
+    int total = 0;
+    for (int y = std::max(y0, area.y); y < std::min(y1, area.y + area.height); y += kRowStep) {
+        const unsigned char* row = grey.ptr<unsigned char>(y);
+        for (int x = area.x; x < area.x + area.width; x += kRowStep) {
+            ++histogram[row[x]];
+            ++total;
+        }
+    }
+    return total > 0 ? detail::histogramPercentile(histogram, total, q) : 0.0;
+}
+
+}  // namespace
+
+BandLevels measureBands(const cv::Mat& grey, const cv::Rect& area, double spacingMm, double percentile) {
+    BandLevels b;
+    const int h = area.height;
+    const int skip = static_cast<int>(std::lround(kSkipBelowFaceMm / spacingMm));
+    const int upper0 = area.y + std::min(skip, h / 4);
+    const int upper1 = area.y + static_cast<int>(0.45 * h);
+    const int lower0 = area.y + static_cast<int>(0.55 * h);
+    const int lower1 = area.y + static_cast<int>(0.90 * h);
+    b.upperGrey = bandPercentile(grey, area, upper0, upper1, percentile);
+    b.lowerGrey = bandPercentile(grey, area, lower0, lower1, percentile);
+    b.upperDepthMm = 0.5 * (upper0 + upper1 - 2 * area.y) * spacingMm;
+    b.lowerDepthMm = 0.5 * (lower0 + lower1 - 2 * area.y) * spacingMm;
+    return b;
+}
+
+AutoGainParams autoGainParamsFromConfig(const config::Config& config) {
+    AutoGainParams p;
+    p.enabled = config.getBool("ultrasound.auto_gain");
+    p.targetGrey = config.getNumber("ultrasound.auto_gain_target_grey");
+    p.maxLiftDb = config.getNumber("ultrasound.auto_gain_max_lift_db");
+    p.toleranceDb = config.getNumber("ultrasound.auto_gain_tolerance_db");
+    p.settleFrames = static_cast<int>(config.getInt("ultrasound.auto_gain_settle_frames"));
+    p.averageFrames = static_cast<int>(config.getInt("ultrasound.auto_gain_average_frames"));
+    return p;
+}
+
+AutoGain::AutoGain(AutoGainParams params) : params_(params) {}
+
+void AutoGain::restart() {
+    phase_ = Phase::Waiting;
+    setting_ = {};
+    levels_ = {};
+    frames_ = 0;
+    noiseGrey_ = 0;
+    contactRun_ = 0;
+    sum_ = {};
+    summed_ = 0;
+    skipNext_ = false;
+}
+
+std::optional<GainSetting> AutoGain::update(const cv::Mat& grey, const FrameAnalysis& analysis) {
+    const bool inContact = analysis.ok && analysis.contact.tissueVisible && !analysis.partialContact.partial;
+    if (!params_.enabled || phase_ == Phase::Settled || grey.empty()) {
+        return std::nullopt;
+    }
+    if (!inContact) {
+        contactRun_ = 0;
+        sum_ = {};
+        summed_ = 0;
+        return std::nullopt;
+    }
+    phase_ = Phase::Adjusting;
+    // The first frames of a touch show the face still settling into the skin (gel gaps, a light press).
+    if (++contactRun_ <= params_.settleFrames) {
+        return std::nullopt;
+    }
+    if (skipNext_) {
+        skipNext_ = false;
+        return std::nullopt;
+    }
+    ++frames_;
+    const BandLevels b = measureBands(grey, analysis.area.rect, analysis.spacingMm, params_.percentile);
+    sum_.upperGrey += b.upperGrey;
+    sum_.lowerGrey += b.lowerGrey;
+    sum_.upperDepthMm = b.upperDepthMm;
+    sum_.lowerDepthMm = b.lowerDepthMm;
+    if (++summed_ < params_.averageFrames && frames_ < params_.maxFrames) {
+        return std::nullopt;
+    }
+    levels_ = sum_;
+    levels_.upperGrey /= summed_;
+    levels_.lowerGrey /= summed_;
+    sum_ = {};
+    summed_ = 0;
+    // Grey back to dB below white through the display map; a clipped band reads as the floor, so the error
+    // is too small and the next frames take the rest.
+    const auto db = [&](double g) {
+        return params_.dynamicRangeDb *
+               (std::pow(std::clamp(g, 0.0, 255.0) / 255.0, 1.0 / params_.displayGamma) - 1.0);
+    };
+    const double errUpperDb = db(params_.targetGrey) - db(levels_.upperGrey);
+    const double errLowerDb = db(params_.targetGrey) - db(levels_.lowerGrey);
+    if (std::abs(errUpperDb) <= params_.toleranceDb && std::abs(errLowerDb) <= params_.toleranceDb) {
+        phase_ = Phase::Settled;
+        return std::nullopt;
+    }
+    // Lifts at the two bands' depths that would put both on target, each step limited; then the line through
+    // them is capped over the whole depth (at the face and at the bottom), where the noise would show most.
+    const double limit = params_.maxStepDb;
+    const double f = params_.stepFraction;
+    const auto lift = [](const GainSetting& g, double depthMm) {
+        return g.gainDb + g.tgcDbPerCm * depthMm / 10.0;
+    };
+    const double upper = lift(setting_, levels_.upperDepthMm) + std::clamp(f * errUpperDb, -limit, limit);
+    const double lower = lift(setting_, levels_.lowerDepthMm) + std::clamp(f * errLowerDb, -limit, limit);
+    const double slope =
+        (lower - upper) / std::max(1.0, levels_.lowerDepthMm - levels_.upperDepthMm);  // dB/mm
+    const double bottomMm = analysis.area.rect.height * analysis.spacingMm;
+    const double cap = params_.maxLiftDb;
+    const double atFace = std::clamp(upper - slope * levels_.upperDepthMm, -cap, cap);
+    const double atBottom = std::clamp(upper + slope * (bottomMm - levels_.upperDepthMm), -cap, cap);
+    GainSetting next;
+    next.gainDb = atFace;
+    next.tgcDbPerCm = (atBottom - atFace) / std::max(0.1, bottomMm / 10.0);
+    if (frames_ >= params_.maxFrames || (std::abs(next.gainDb - setting_.gainDb) < 0.1 &&
+                                         std::abs(next.tgcDbPerCm - setting_.tgcDbPerCm) < 0.05)) {
+        phase_ = Phase::Settled;  // out of frames, or against the cap: hold what it has
+        return std::nullopt;
+    }
+    setting_ = next;
+    skipNext_ = true;
+    const double maxLift = std::max(atFace, atBottom);
+    noiseGrey_ = maxLift > 0.0
+                     ? static_cast<int>(std::ceil(
+                           255.0 * std::pow(std::min(1.0, (maxLift + kNoiseTailDb) / params_.dynamicRangeDb),
+                                            params_.displayGamma)))
+                     : 0;
+    return setting_;
+}
+
+}  // namespace sonopilot::ultrasound
