@@ -66,6 +66,31 @@ struct Script {
             (void)cycle(k % 10 == 0 ? std::optional<ImageFeedback>(image(tissue)) : std::nullopt);
         }
     }
+    // A frame showing a clear longitudinal section `depthMm` below the face; `followed`: the band at the
+    // followed depth is this vessel (when the sequence follows one).
+    ImageFeedback vesselFrame(double depthMm = 15.0, bool followed = true) {
+        ImageFeedback f = image(true);
+        f.vessel = true;
+        f.clear = true;
+        f.diameterMm = 7.0;
+        f.depthMm = depthMm;
+        f.intimaScore = 500;
+        f.chordCurvature = 0.0;
+        f.scanEpoch = seq.scanEpoch();
+        if (followed) {
+            f.followedDiameterMm = 7.0;
+            f.followedDepthMm = depthMm;
+            f.followedIsVessel = true;
+        }
+        return f;
+    }
+    // Cycles until `state` (or `seconds` pass), a frame every 50 ms from `next()`.
+    template <typename Frame>
+    void runUntil(State state, double seconds, Frame next) {
+        for (int k = 0; k < static_cast<int>(seconds / kCycleS) && seq.state() != state; ++k) {
+            (void)cycle(k % 10 == 0 ? std::optional<ImageFeedback>(next()) : std::nullopt);
+        }
+    }
     // Down to contact: starts, approaches off the skin, then the frame that shows tissue.
     void reachContact() {
         seq.start(t);
@@ -289,6 +314,32 @@ private slots:
         const std::string reason = s.seq.lastReason();
         QVERIFY2(reason.find("angle 2 of") != std::string::npos, reason.c_str());
         QCOMPARE(reason.find("partial CCA") != std::string::npos, partial);
+    }
+
+    // Held, only the identified vessel counts: another lumen under the probe at another depth (the IJV a head
+    // turn brings in) is the artery lost, and the CCA search runs again; the artery itself keeps the hold.
+    void aHoldCountsOnlyTheIdentifiedVessel_data() {
+        QTest::addColumn<bool>("followed");
+        QTest::addColumn<State>("expected");
+        QTest::newRow("the identified artery") << true << State::Holding;
+        QTest::newRow("another lumen, 5 mm shallower") << false << State::CcaSearch;
+    }
+    void aHoldCountsOnlyTheIdentifiedVessel() {
+        QFETCH(bool, followed);
+        QFETCH(State, expected);
+        Script s;
+        s.reachContact();
+        for (int step = 0; step < 10 && s.seq.state() == State::SurfacePath; ++step) {
+            s.run(1.5, false);
+            (void)s.cycle(s.image(true, true));
+            s.run(0.5, false);
+        }
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        s.runUntil(State::Holding, 120.0, [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), State::Holding);
+        QVERIFY(s.seq.followDepthMm());
+        s.runUntil(State::CcaSearch, 3.0, [&] { return s.vesselFrame(followed ? 15.0 : 10.0, followed); });
+        QCOMPARE(s.seq.state(), expected);
     }
 
     void startIsRefusedWhileTheRobotIsNotReady() {

@@ -102,6 +102,7 @@ void ProbeSequence::start(double tS) {
     tiltRad_ = 0.0;
     reliefMm_ = 0.0;
     ijvRejections_ = 0;
+    ijvSinceCca_ = 0;
     exclusionCount_ = 0;
     followDepthMm_.reset();
     avoidDepthMm_.reset();

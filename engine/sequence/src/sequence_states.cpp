@@ -317,6 +317,12 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
         case Phase::Measure:
             if (image_) {
                 ++framesSeen_;
+                // The search's last frame may have missed the vessel (a frame without it as the probe
+                // arrived): the first vessel measured here is the one judged, and followed from here on.
+                if (!followDepthMm_ && image_->vessel) {
+                    followDepthMm_ = image_->depthMm;
+                    testedDepthMm_ = image_->depthMm;
+                }
                 if (isFollowed(*image_)) {
                     diameters_[static_cast<std::size_t>(diameterCount_++)] = image_->diameterMm;
                 }
@@ -389,14 +395,15 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
             if (moveToward(pressTop_, params_.approachSpeedMmS, kTurnRadS)) {
                 if (ijvChange_ > params_.ijvChangeThreshold) {
                     ++ijvRejections_;
+                    ++ijvSinceCca_;
                     if (exclusionCount_ < static_cast<int>(exclusions_.size())) {
                         exclusions_[static_cast<std::size_t>(exclusionCount_++)] = {
                             .from = std::min(crossLoS_, crossHiS_),
                             .to = std::max(crossLoS_, crossHiS_),
                             .depthMm = followDepthMm_.value_or(testedDepthMm_)};
                     }
-                    if (ijvRejections_ >= params_.maxIjvAttempts) {
-                        retractFor(in.tS, "%d compressible vessels (IJV) and no CCA", ijvRejections_);
+                    if (ijvSinceCca_ >= params_.maxIjvAttempts) {
+                        retractFor(in.tS, "%d compressible vessels (IJV) and no CCA", ijvSinceCca_);
                         return;
                     }
                     ++scanEpoch_;
@@ -408,6 +415,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                         diameterBeforeMm_, ijvAfterMm_, 100.0 * ijvChange_, params_.ijvPressMm);
                     setPhase(Phase::Sweep);
                 } else {
+                    ijvSinceCca_ = 0;  // the cap is per search: after a lost hold the search starts afresh
                     beginIntimaSearch(in.tS);
                 }
             }
@@ -649,8 +657,11 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     if (!image_) {
         return;
     }
-    lostFrames_ = image_->vessel ? 0 : lostFrames_ + 1;
-    if (image_->vessel && image_->chordCurvature) {
+    // Only the identified vessel counts: after a head turn another lumen (the IJV beside the artery) can come
+    // under the probe at another depth, and holding on it would be holding on the wrong vessel.
+    const bool seen = isFollowed(*image_);
+    lostFrames_ = seen ? 0 : lostFrames_ + 1;
+    if (seen && image_->chordCurvature) {
         heldCurvature_[heldCurvatureWrites_++ % heldCurvature_.size()] = *image_->chordCurvature;
     }
     // The paper's rule, hold while the score stays at or above half its maximum, on the score above its
@@ -658,9 +669,8 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     // still scores; the last pass's median, mostly off the axis, is that floor), and half the raw maximum
     // lies about there, millimetres off the axis.
     const double floor = bestScore_ > scoreFloor_ + kMinScoreRise * bestScore_ ? scoreFloor_ : 0.0;
-    const bool low =
-        image_->vessel && image_->intimaScore - floor < params_.holdFraction * (bestScore_ - floor);
-    lowFrames_ = low ? lowFrames_ + 1 : (image_->vessel ? 0 : lowFrames_);
+    const bool low = seen && image_->intimaScore - floor < params_.holdFraction * (bestScore_ - floor);
+    lowFrames_ = low ? lowFrames_ + 1 : (seen ? 0 : lowFrames_);
     if (lostFrames_ >= params_.lostCcaFrames) {
         anglesTried_ = 0;
         beginCcaSearch(in.tS, false);

@@ -194,6 +194,7 @@ private:
     std::array<Exclusion, 8> exclusions_{};
     int exclusionCount_ = 0;
     int ijvRejections_ = 0;
+    int ijvSinceCca_ = 0;      // rejections since the last CCA was confirmed: what max_ijv_attempts caps
     double crossFromS_ = 0.0;  ///< where the vessel was first seen clear
     double crossLoS_ = 0.0;    ///< and the span of path over which it was seen
     double crossHiS_ = 0.0;
