@@ -98,6 +98,15 @@ struct Script {
         (void)cycle(image(true, true));
         run(1.0, true);
     }
+    // On through the surface path: each step up and forward sees nothing, then a frame shows the skin again.
+    void reachCcaSearch() {
+        reachContact();
+        for (int step = 0; step < 10 && seq.state() == State::SurfacePath; ++step) {
+            run(1.5, false);
+            (void)cycle(image(true, true));
+            run(0.5, false);
+        }
+    }
 };
 
 }  // namespace
@@ -290,13 +299,7 @@ private slots:
     void theNextSearchAngleSaysWhetherAPartialCcaWasSeen() {
         QFETCH(bool, partial);
         Script s;
-        s.reachContact();
-        // The surface path: each step up and forward sees nothing, then a frame shows the skin again.
-        for (int step = 0; step < 10 && s.seq.state() == State::SurfacePath; ++step) {
-            s.run(1.5, false);
-            (void)s.cycle(s.image(true, true));
-            s.run(0.5, false);
-        }
+        s.reachCcaSearch();
         QCOMPARE(s.seq.state(), State::CcaSearch);
         const std::uint32_t firstScan = s.seq.scanEpoch();
         // The first angle's scan: tissue, no vessel, and (or not) the analysis' partial-CCA locus.
@@ -328,12 +331,7 @@ private slots:
         QFETCH(bool, followed);
         QFETCH(State, expected);
         Script s;
-        s.reachContact();
-        for (int step = 0; step < 10 && s.seq.state() == State::SurfacePath; ++step) {
-            s.run(1.5, false);
-            (void)s.cycle(s.image(true, true));
-            s.run(0.5, false);
-        }
+        s.reachCcaSearch();
         QCOMPARE(s.seq.state(), State::CcaSearch);
         s.runUntil(State::Holding, 120.0, [&] { return s.vesselFrame(); });
         QCOMPARE(s.seq.state(), State::Holding);
