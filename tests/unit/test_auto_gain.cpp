@@ -82,7 +82,8 @@ private slots:
         QTest::newRow("dim preset, -12 dB") << -12.0 << 0.6 << 1 << false << false;
         QTest::newRow("bright preset, +10 dB") << 10.0 << 0.6 << -1 << false << false;
         QTest::newRow("attenuation 0.75 dB/cm/MHz") << 0.0 << 0.75 << 0 << true << false;
-        QTest::newRow("attenuation 1.0 dB/cm/MHz, beyond the cap") << 0.0 << 1.0 << 0 << true << true;
+        QTest::newRow("attenuation 1.0 dB/cm/MHz") << 0.0 << 1.0 << 0 << true << false;
+        QTest::newRow("attenuation 1.2 dB/cm/MHz, beyond the cap") << 0.0 << 1.2 << 0 << true << true;
     }
     void bringsTissueToTheTarget() {
         QFETCH(double, presetGainDb);
@@ -119,15 +120,13 @@ private slots:
         const double target = dbOf(p.targetGrey, p);
         QVERIFY2(std::abs(dbOf(r.after.upperGrey, p) - target) <= p.toleranceDb + 1.0,
                  "upper band off target");
-        const double bottomLift =
-            r.setting.gainDb + r.setting.tgcDbPerCm * 4.0;  // at the 40 mm image's bottom
+        QVERIFY(std::abs(r.setting.gainDb) <= p.maxLiftDb);  // the lift at the face
         if (expectCap) {
-            // As far as the cap allows, and no further: the deep band brighter than the preset showed it.
-            QVERIFY(std::abs(bottomLift - p.maxLiftDb) < 0.1);
+            // As far as the cap allows: the deep band brighter than the preset showed it, short of the
+            // target.
             QVERIFY(r.after.lowerGrey > before.after.lowerGrey + 5.0);
+            QVERIFY(dbOf(r.after.lowerGrey, p) < target - p.toleranceDb);
         } else {
-            QVERIFY(std::abs(bottomLift) <
-                    p.maxLiftDb + 0.5);  // capped at the image area's bottom, near 40 mm
             QVERIFY2(std::abs(dbOf(r.after.lowerGrey, p) - target) <= p.toleranceDb + 1.0,
                      "lower band off target");
         }

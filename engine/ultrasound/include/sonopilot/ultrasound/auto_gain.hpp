@@ -46,10 +46,13 @@ struct AutoGainParams {
     int averageFrames = 3;      ///< frames whose levels are averaged for each step
     double stepFraction = 0.8;  ///< of the measured error applied per frame (the bands clip, so it iterates)
     double maxStepDb = 12.0;
-    /// |gain + TGC x depth| anywhere in the image, over the preset. More lifts the receiver's noise into the
-    /// lumen, and into the frames of a lifted probe, which then look like tissue: at +12 dB the noise shows
-    /// at about grey 14 where the preset shows it black, at +24 dB at grey 50.
-    double maxLiftDb = 12.0;
+    /// |gain + TGC x depth| over the image area of the frame measured, over the preset. More lifts the
+    /// receiver's noise into the lumen (at +16 dB its mean shows near grey 23 where the preset shows it
+    /// black, at +24 dB near grey 50). On the first 60 hard subjects 12 dB held 21, 16 dB 25 and 20 dB 23.
+    /// Where the deep part is still black the area found ends early, and the lift below it may grow past the
+    /// cap (capping at the frame's bottom instead cost a default subject, whose dim deep tissue it
+    /// brightened).
+    double maxLiftDb = 16.0;
 };
 
 /// From `ultrasound.auto_gain*`.
