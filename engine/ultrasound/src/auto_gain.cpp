@@ -118,7 +118,7 @@ std::optional<GainSetting> AutoGain::update(const cv::Mat& grey, const FrameAnal
         return std::nullopt;
     }
     // Lifts at the two bands' depths that would put both on target, each step limited; then the line through
-    // them is capped over the whole depth (at the face and at the bottom), where the noise would show most.
+    // them is capped at the face and at the bottom of the image area measured (AutoGainParams::maxLiftDb).
     const double limit = params_.maxStepDb;
     const double f = params_.stepFraction;
     const auto lift = [](const GainSetting& g, double depthMm) {
