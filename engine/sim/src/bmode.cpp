@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -102,6 +103,19 @@ __attribute__((target_clones("avx2", "default"))) void envelopeRow(const float* 
         const float re = field[2 * i] + noiseLevel * noise[2 * i];
         const float im = field[2 * i + 1] + noiseLevel * noise[2 * i + 1];
         envelope[i] = std::sqrt(re * re + im * im);
+    }
+}
+
+// One image row's grey levels from its envelope: the log-compression table indexed by each float's top 17
+// bits (the envelope is never negative, so they fit an int), clamped to the table's range. 32-bit table
+// entries, so that AVX2 can gather them (the byte-wise loop was a tenth of the renderer's time).
+__attribute__((target_clones("avx2", "default"))) void greyRow(const float* __restrict envelope,
+                                                               const std::int32_t* __restrict lut,
+                                                               std::int32_t first, std::int32_t last, int n,
+                                                               unsigned char* __restrict grey) {
+    for (int i = 0; i < n; ++i) {
+        const std::int32_t index = std::bit_cast<std::int32_t>(envelope[i]) >> 15;
+        grey[i] = static_cast<unsigned char>(lut[std::clamp(index, first, last) - first]);
     }
 }
 
@@ -235,23 +249,19 @@ BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec) {
     lateralKernel_ = gaussian(spec_.lateralResolutionMm / (2.355 * spec_.pixelMm()));
     // Log compression and grey map in one table indexed by a float's top 17 bits (exponent and 8 mantissa
     // bits): monotonic for positive floats, about 0.03 dB a step. Only the indices between the bottom of the
-    // dynamic range and white are kept (some 3 kB, which stays in the L1 cache); the rest are 0 or 255.
+    // dynamic range and white are kept (some 2,600 ints, which stay in the L1 cache); the rest are 0 or 255.
     const auto lutIndex = [](double value) {
-        const auto f = static_cast<float>(value);
-        std::uint32_t bits = 0;
-        std::memcpy(&bits, &f, sizeof(bits));
-        return bits >> 15U;
+        return std::bit_cast<std::int32_t>(static_cast<float>(value)) >> 15;
     };
     lutFirst_ = lutIndex(kWhiteAmplitude * std::pow(10.0, -spec_.dynamicRangeDb / 20.0));
     lutLast_ = lutIndex(kWhiteAmplitude) + 1;
-    logLut_.resize(lutLast_ - lutFirst_ + 1);
-    for (std::uint32_t i = lutFirst_; i <= lutLast_; ++i) {
-        const std::uint32_t bits = i << 15U;
-        float value = 0.0F;
-        std::memcpy(&value, &bits, sizeof(value));
+    logLut_.resize(static_cast<std::size_t>(lutLast_ - lutFirst_ + 1));
+    for (std::int32_t i = lutFirst_; i <= lutLast_; ++i) {
+        const auto value = std::bit_cast<float>(i << 15);
         const double db = value > 0.0F ? 20.0 * std::log10(value / kWhiteAmplitude) : -1e9;
         const double n = std::clamp((db + spec_.dynamicRangeDb) / spec_.dynamicRangeDb, 0.0, 1.0);
-        logLut_[i - lutFirst_] = static_cast<unsigned char>(std::lround(255.0 * std::pow(n, kDisplayGamma)));
+        logLut_[static_cast<std::size_t>(i - lutFirst_)] =
+            static_cast<std::int32_t>(std::lround(255.0 * std::pow(n, kDisplayGamma)));
     }
     // Complex noise, uniform parts of unit variance, with room for a whole row after any start.
     noise_.resize(2 * (kNoiseEntries + static_cast<std::size_t>(spec_.width)));
@@ -426,11 +436,11 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         // Runs of samples between boundaries share a tissue; plain tissue and muscle have loops of their own.
         int v = 0;
         while (v < h) {
-            int end = v;
+            // The undeformed depth grows strictly with the row (the decay never grows), so the run ends at
+            // the first sample at or past the next boundary.
             const double nextT = next < events ? boundaries[next].t : std::numeric_limits<double>::infinity();
-            while (end < h && beamDepth_[static_cast<std::size_t>(end)] < nextT) {
-                ++end;
-            }
+            const int end = static_cast<int>(
+                std::lower_bound(beamDepth_.begin() + v, beamDepth_.begin() + h, nextT) - beamDepth_.begin());
             const float* gainAt = rowGain_.data();
             if (!segment.muscle && !segment.nearCca && !segment.air && !segment.bone) {
                 for (int i = v; i < end; ++i) {
@@ -535,12 +545,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         auto* env = frame_.envelope.ptr<float>(v) + area.x;
         envelopeRow(reinterpret_cast<const float*>(blurred_.ptr<cv::Vec2f>(v)),  // NOLINT: interleaved floats
                     noise_.data() + 2 * start, noise * receiveGain_[static_cast<std::size_t>(v)], w, env);
-        auto* grey = frame_.grey.ptr<unsigned char>(v) + area.x;
-        for (int col = 0; col < w; ++col) {
-            std::uint32_t bits = 0;
-            std::memcpy(&bits, &env[col], sizeof(bits));
-            grey[col] = logLut_[std::clamp(bits >> 15U, lutFirst_, lutLast_) - lutFirst_];
-        }
+        greyRow(env, logLut_.data(), lutFirst_, lutLast_, w, frame_.grey.ptr<unsigned char>(v) + area.x);
     }
     return frame_;
 }

@@ -61,13 +61,13 @@ private:
     std::vector<float> rowGain_;
     std::vector<float> receiveGain_;  // per row: the receive gain set on the scanner, for the noise
 
-    std::vector<double> beamDepth_;      // per beam line: each sample's undeformed depth
-    std::vector<float> beamAmp_;         // its scattering amplitude (gain, attenuation and shadow applied)
-    std::vector<float> beamSpec_;        // its coherent (specular) echo
-    std::vector<float> noise_;           // the electronic noise table, complex values interleaved
-    std::vector<unsigned char> logLut_;  // indexed by a float's top 17 bits, from lutFirst_ to lutLast_
-    std::uint32_t lutFirst_ = 0;
-    std::uint32_t lutLast_ = 0;
+    std::vector<double> beamDepth_;     // per beam line: each sample's undeformed depth
+    std::vector<float> beamAmp_;        // its scattering amplitude (gain, attenuation and shadow applied)
+    std::vector<float> beamSpec_;       // its coherent (specular) echo
+    std::vector<float> noise_;          // the electronic noise table, complex values interleaved
+    std::vector<std::int32_t> logLut_;  // grey levels indexed by a float's top 17 bits, lutFirst_ to lutLast_
+    std::int32_t lutFirst_ = 0;
+    std::int32_t lutLast_ = 0;
 };
 
 }  // namespace sonopilot::sim
