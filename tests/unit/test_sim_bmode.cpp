@@ -138,6 +138,45 @@ private slots:
         QVERIFY(compared >= 4);
     }
 
+    // The scan's judge tells the CCA from another vessel by the depth the renderer reports (the lumen's
+    // centre where the centre beam crosses the axis): it must be where the lumen shows, pressed or not. The
+    // undeformed depth below the pressed face is not: the tissue above the artery is squashed.
+    void theCcaDepthIsWhereTheLumenShows_data() {
+        QTest::addColumn<double>("pressMm");
+        QTest::newRow("light touch") << 0.5;
+        QTest::newRow("the IJV test's press") << 7.5;
+    }
+    void theCcaDepthIsWhereTheLumenShows() {
+        QFETCH(double, pressMm);
+        const auto cohort = drawCohort(8, 3, false);
+        BModeRenderer renderer;
+        int compared = 0;
+        for (const auto& s : cohort) {
+            ultrasound::BModeAnalyzer analyzer;
+            const ProbePose pose = probeOverCca(s, 0.0, -pressMm);
+            const auto& f = renderer.render(s, pose, 0.0);
+            const auto& a = analyzer.analyze(f.grey, renderer.spec().pixelMm());
+            if (!a.cca.cca || std::abs(*a.cca.diameterMm - s.ccaDiameterMm) > 1.0) {
+                continue;  // not the artery measured (see theDetectorFindsTheCcaAcrossACohort)
+            }
+            ++compared;
+            const double shownMm =
+                (static_cast<double>(a.cca.candidates.front().centre.y) - f.imageArea.y) * spacing();
+            QVERIFY2(std::abs(shownMm - f.ccaDepthMm) < 0.6,
+                     qPrintable(QString("%1: lumen at %2 mm, reported %3 mm")
+                                    .arg(s.id.c_str())
+                                    .arg(shownMm)
+                                    .arg(f.ccaDepthMm)));
+            const Eigen::Isometry3d& probe = pose.patientFromProbe;
+            const double undeformedMm = (anatomyAt(s, 0.0, f.indentationMm).ccaCentre - probe.translation())
+                                            .dot(probe.linear().col(2));
+            if (pressMm > 5.0) {
+                QVERIFY2(f.ccaDepthMm > undeformedMm + 1.0, qPrintable(QString("%1").arg(s.id.c_str())));
+            }
+        }
+        QVERIFY(compared >= 4);
+    }
+
     void noContactIsBlack() {
         Subject s;
         BModeRenderer renderer;

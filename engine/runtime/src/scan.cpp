@@ -191,12 +191,12 @@ void judge(ScanReport& r, ScanRig& rig, const sim::Subject& subject, const Tally
     r.tgcDbPerCm = rig.source().imaging().tgcDbPerCm;
     r.bestAchievable = bestAchievableIntima(subject, rig.source().imaging());
     // The held vessel is the CCA when the image plane passes through the artery's axis and the vessel the
-    // analysis holds lies at the artery's depth under the probe.
+    // analysis holds lies at the artery's depth in the image (the renderer's, with the tissue above it
+    // squashed by the press: the undeformed depth below the pressed face put a held artery several mm off).
     const auto& newest = rig.pilot().newestImage();
     const sim::ProbeContact& c = rig.patient().contact();
     const sim::Anatomy a = sim::anatomyAt(subject, endS, std::max(0.0, c.indentationMm));
-    const Eigen::Isometry3d& probe = c.imaging.patientFromProbe;
-    const double trueDepthMm = (a.ccaCentre - probe.translation()).dot(probe.linear().col(2));
+    const double trueDepthMm = rig.source().lastFrame().ccaDepthMm;
     r.heldCca = newest && newest->vessel && r.planeOffsetMm < 2.0 &&
                 std::abs(newest->depthMm - trueDepthMm) < std::max(2.0, a.ccaLumenRadiusMm);
 

@@ -337,6 +337,9 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         }
     }
     const double rigidSpanMm = 2.0 * rOuterMm;
+    frame_.ccaDepthMm = beamDot <= 1e-6              ? std::numeric_limits<double>::quiet_NaN()
+                        : std::isfinite(rigidFromMm) ? rigidFromMm + rOuterMm
+                                                     : ccaTopMm + rOuterMm;
     receiveGain_.resize(static_cast<std::size_t>(h));
     for (int v = 0; v < h; ++v) {
         const double d = (v + 0.5) * dz;

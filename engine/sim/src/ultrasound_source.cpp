@@ -28,6 +28,7 @@ devices::ReadResult SimUltrasoundSource::next() {
     last_.indentationMm = f.indentationMm;
     last_.planeOffsetMm = f.planeOffsetMm;
     last_.planeAngleRad = f.planeAngleRad;
+    last_.ccaDepthMm = f.ccaDepthMm;
     last_.imageArea = f.imageArea;
     r.frame.grey = f.grey;  // shared: the renderer draws the next frame into fresh pixels while this is held
     r.status = devices::ReadStatus::Ok;

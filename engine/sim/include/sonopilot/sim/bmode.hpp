@@ -26,6 +26,10 @@ struct RenderedFrame {
     double indentationMm = 0.0;    ///< of the face centre below the undeformed skin
     double planeOffsetMm = 0.0;    ///< distance of the image plane from the CCA's axis, at the image centre
     double planeAngleRad = 0.0;    ///< angle between the CCA's axis and the image plane
+    /// Where the centre beam passes the CCA's axis, in the image: mm below the face, the probe's press
+    /// applied (the tissue above the artery is squashed and the artery moves down with it). NaN where the
+    /// beam runs along the axis.
+    double ccaDepthMm = 0.0;
 };
 
 class BModeRenderer {
