@@ -24,12 +24,11 @@ devices::ReadResult SimUltrasoundSource::next() {
         }
     }
     const auto& f = renderer_.render(subject_, pose_, r.frame.tS);
-    last_.contactFraction = f.contactFraction;
-    last_.indentationMm = f.indentationMm;
-    last_.planeOffsetMm = f.planeOffsetMm;
-    last_.planeAngleRad = f.planeAngleRad;
-    last_.ccaDepthMm = f.ccaDepthMm;
-    last_.imageArea = f.imageArea;
+    // The frame's ground truth, all of it, but not its pixels: held here they would make the renderer draw
+    // every frame into fresh ones (it reuses its pixels only when no one else holds them).
+    last_ = f;
+    last_.grey.release();
+    last_.envelope.release();
     r.frame.grey = f.grey;  // shared: the renderer draws the next frame into fresh pixels while this is held
     r.status = devices::ReadStatus::Ok;
     return r;

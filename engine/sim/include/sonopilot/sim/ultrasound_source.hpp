@@ -34,7 +34,8 @@ public:
     [[nodiscard]] bool takesImagingSettings() const override { return true; }
     [[nodiscard]] bool setImaging(const devices::ImagingSettings& settings) override;
     [[nodiscard]] const devices::ImagingSettings& imaging() const noexcept { return imaging_; }
-    /// The last rendered frame with its ground truth (plane offset, indentation, contact).
+    /// The last rendered frame's ground truth (plane offset, CCA depth, indentation, contact, image area);
+    /// its pixels went with next() and are not kept here.
     [[nodiscard]] const RenderedFrame& lastFrame() const noexcept { return last_; }
 
     /// The status the self-check reports for the subject file in config ("" is the built-in default subject).
