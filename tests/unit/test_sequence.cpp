@@ -35,6 +35,9 @@ struct Script {
     explicit Script(SequenceParams p = {}) : seq(p) {}
 
     std::optional<double> forceN;  ///< the robot's measured contact force, where it measures one
+    /// Or a spring: the force grows by `stiffnessNPerMm` per mm the setpoint lies below `skinZ` (base z).
+    std::optional<double> skinZ;
+    double stiffnessNPerMm = 1.0;
 
     SequenceOutput cycle(std::optional<ImageFeedback> image = std::nullopt, bool ready = true,
                          bool faulted = false, bool manual = false) {
@@ -42,7 +45,10 @@ struct Script {
         SequenceInput in{
             .tS = t, .setpoint = setpoint, .robotReady = ready, .robotFaulted = faulted, .manual = manual};
         in.image = image;
-        in.forceN = forceN;
+        in.forceN =
+            skinZ
+                ? std::optional<double>(stiffnessNPerMm * std::max(0.0, *skinZ - setpoint.translation().z()))
+                : forceN;
         last = seq.cycle(in);
         if (last.target) {
             setpoint = *last.target;
@@ -288,6 +294,9 @@ private slots:
         config::Config touch;
         touch.set("sequence.contact_force_n=9.5");  // above the press's cap: contact would never be found
         QVERIFY_THROWS_EXCEPTION(ConfigError, (void)sequenceParamsFromConfig(touch));
+        config::Config light;
+        light.set("sequence.ijv_light_force_n=9.0");  // at the press's cap: the IJV press would have no room
+        QVERIFY_THROWS_EXCEPTION(ConfigError, (void)sequenceParamsFromConfig(light));
         QCOMPARE(p.holdLowFrames, 30);
     }
 
@@ -338,6 +347,52 @@ private slots:
         QVERIFY(s.seq.followDepthMm());
         s.runUntil(State::CcaSearch, 3.0, [&] { return s.vesselFrame(followed ? 15.0 : 10.0, followed); });
         QCOMPARE(s.seq.state(), expected);
+    }
+
+    // Pressed harder than a light touch at the found vessel (the skin found late, by force, under a dim
+    // image), the IJV test first lifts the probe along the beam until the force is light: a vein already
+    // squashed would not collapse further before the press reaches its force limit. A light touch, or a robot
+    // that measures no force, measures where the search stopped.
+    void theIjvTestMeasuresTheVesselAtALightTouch_data() {
+        // A spring of 1 N/mm under the face, set to the row's force where the search stops at the vessel.
+        QTest::addColumn<double>("forceAtTestN");  // < 0: no force measured
+        QTest::addColumn<double>("liftMm");
+        const double light = SequenceParams{}.ijvLightForceN;
+        QTest::newRow("pressed hard") << light + 1.0 << 1.0;
+        QTest::newRow("a light touch") << 0.5 * light << 0.0;
+        QTest::newRow("no force measured") << -1.0 << 0.0;
+    }
+    void theIjvTestMeasuresTheVesselAtALightTouch() {
+        QFETCH(double, forceAtTestN);
+        QFETCH(double, liftMm);
+        Script s;
+        s.reachCcaSearch();
+        s.runUntil(State::IjvTest, 120.0, [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), State::IjvTest);
+        const double entryZ = s.setpoint.translation().z();  // the beam is base -z: up is +z
+        if (forceAtTestN >= 0.0) {  // the spring, from where the search stopped at the vessel
+            s.skinZ = entryZ + forceAtTestN / s.stiffnessNPerMm;
+        }
+        double highestZ = entryZ;
+        Eigen::Vector3d lowest = s.setpoint.translation();
+        std::optional<motion::SkinContact> skin;
+        for (int k = 0; k < 20 * 200 && s.seq.state() == State::IjvTest; ++k) {
+            const auto out =
+                s.cycle(k % 10 == 0 ? std::optional<ImageFeedback>(s.vesselFrame()) : std::nullopt);
+            if (out.skinContact) {
+                skin = out.skinContact;  // the recorded skin the press counts from
+            }
+            highestZ = std::max(highestZ, s.setpoint.translation().z());
+            if (s.setpoint.translation().z() < lowest.z()) {
+                lowest = s.setpoint.translation();
+            }
+        }
+        QCOMPARE(s.seq.state(), State::IntimaSearch);  // the same diameter under the press: the artery
+        QVERIFY2(std::abs(highestZ - entryZ - liftMm) < 0.1, qPrintable(QString::number(highestZ - entryZ)));
+        // The press goes to its depth below the recorded skin all the same (the lifted pose is below it).
+        QVERIFY(skin);
+        QVERIFY2(std::abs(skin->depthMm(lowest) - SequenceParams{}.ijvPressMm) < 0.1,
+                 qPrintable(QString::number(skin->depthMm(lowest))));
     }
 
     void startIsRefusedWhileTheRobotIsNotReady() {

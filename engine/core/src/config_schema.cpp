@@ -83,6 +83,10 @@ void addSequenceKeys(Schema& s) {
         number("sequence.contact_force_n", 2.0, 0.2, 20.0,
                "Contact and surface path: a contact force this high also says skin contact, where the image "
                "does not (a dim image, gel missing). Below sequence.max_press_force_n."));
+    s.add(number("sequence.ijv_light_force_n", 2.0, 0.1, 20.0,
+                 "IJV test: where the force measures more, the probe first lifts until it is this light, so "
+                 "that the vein is measured before it is squashed and the press has room below "
+                 "sequence.max_press_force_n (a dim image finds the skin late, by force)."));
     s.add(number("sequence.ijv_change_threshold", 0.3, 0.05, 0.9,
                  "IJV test: relative diameter change under the press that marks the IJV."));
     s.add(integer(

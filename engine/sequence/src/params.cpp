@@ -25,6 +25,7 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.ijvPressMm = n("sequence.ijv_press_mm");
     p.maxPressForceN = n("sequence.max_press_force_n");
     p.contactForceN = n("sequence.contact_force_n");
+    p.ijvLightForceN = n("sequence.ijv_light_force_n");
     p.ijvChangeThreshold = n("sequence.ijv_change_threshold");
     p.maxIjvAttempts = i("sequence.max_ijv_attempts");
     p.ijvExclusionMm = n("sequence.ijv_exclusion_mm");
@@ -58,6 +59,12 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     if (p.contactForceN >= p.maxPressForceN) {
         throw ConfigError("sequence.contact_force_n", std::to_string(p.contactForceN),
                           "below sequence.max_press_force_n (" + std::to_string(p.maxPressForceN) + ")",
+                          "effective configuration");
+    }
+    if (p.ijvLightForceN >= p.maxPressForceN) {
+        throw ConfigError("sequence.ijv_light_force_n", std::to_string(p.ijvLightForceN),
+                          "below sequence.max_press_force_n (" + std::to_string(p.maxPressForceN) +
+                              "), or the IJV press has no room",
                           "effective configuration");
     }
     if (p.streamTimeoutS <= p.maxResultAgeS) {

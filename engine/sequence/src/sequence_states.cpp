@@ -22,6 +22,7 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int kDiameterFrames = 16;        // frames whose median diameter the IJV test compares
 constexpr int kPressedFrames = 18;         // frames looked at under the press
 constexpr double kSettleS = 0.3;           // after the press, before measuring
+constexpr double kMaxLiftMm = 5.0;         // IJV test: the lift to a light touch goes no further
 constexpr double kTurnRadS = 10.0 * kDeg;  // rotation speed of moves that are not scans
 constexpr int kIntimaPasses = 3;           // y (onto the axis), z (alignment), y again (the intima)
 constexpr double kOnAxisMm = 0.3;          // y: the window about the lumen's widest where the score decides
@@ -252,7 +253,7 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
             enter(State::IjvTest, in.tS,
                   "clear longitudinal section, diameter %.1f mm at its widest, %.1f mm along the path",
                   crossDiameterMm_, pathS_ * path_.mmPerUnit(pathS_));
-            setPhase(Phase::Measure);
+            setPhase(Phase::Lift);
         }
         return;
     }
@@ -313,6 +314,23 @@ bool ProbeSequence::isFollowed(const ImageFeedback& f) const {
 void ProbeSequence::runIjvTest(const SequenceInput& in) {
     applyPartialContact();
     switch (phase_) {
+        case Phase::Lift:
+            // Pressed harder than a light touch (the skin found late, by force, under a dim image; or the
+            // neck breathing up): a vein over or beside the artery is already squashed, and the press would
+            // stop at its force limit with little room left. Up along the beam until the touch is light;
+            // the analysis follows the vessel as it rises in the image. The press goes to its depth below the
+            // recorded skin, or that far below this pose where this lies above the recorded skin.
+            if (in.forceN && *in.forceN > params_.ijvLightForceN && travelMm_ < kMaxLiftMm) {
+                cmd_ = translated(cmd_, {0.0, 0.0, -0.5 * params_.approachSpeedMmS * dtS_});
+                travelMm_ += 0.5 * params_.approachSpeedMmS * dtS_;
+                break;
+            }
+            if (travelMm_ > 0.0) {
+                kLog.log(log::Level::Info, "IJV test: lifted %.1f mm to %.1f N before measuring", travelMm_,
+                         in.forceN.value_or(0.0));
+            }
+            setPhase(Phase::Measure);
+            [[fallthrough]];  // this frame is the first measured
         case Phase::None:
         case Phase::Measure:
             if (image_) {
@@ -357,7 +375,8 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
             if (forceReached || pressed) {
                 pressTop_ = anchor_;
                 if (forceReached) {
-                    kLog.log(log::Level::Info, "IJV press stopped at %.1f N before its depth", *in.forceN);
+                    kLog.log(log::Level::Info, "IJV press stopped at %.1f N, %.1f mm below the skin",
+                             *in.forceN, skin_->depthMm(in.setpoint.translation()));
                     cmd_ = in.setpoint;  // no deeper than the robot already is
                 }
                 setPhase(Phase::Settle);

@@ -29,6 +29,7 @@ struct SequenceParams {
     double ijvPressMm = 7.0;
     double maxPressForceN = 9.0;  ///< no harder: the IJV press stops here, and every state backs off above it
     double contactForceN = 2.0;   ///< a force this high says skin contact too, where the image does not
+    double ijvLightForceN = 2.0;  ///< the IJV test measures the vessel no harder pressed than this
     double ijvChangeThreshold = 0.3;  ///< relative diameter change that marks the compressible IJV
     int maxIjvAttempts = 3;
     double ijvExclusionMm = 4.0;  ///< path length either side of a rejected IJV not searched again

@@ -101,6 +101,7 @@ private:
         Up,
         Forward,
         Rotate,
+        Lift,
         Measure,
         Settle,
         Release,
