@@ -50,6 +50,11 @@ public:
             {"to", tr("sweep: the last pose x,y,z,rx,ry,rz (the first is --probe)."), tr("pose")});
         parser.addOption({"steps", tr("sweep: frames along the path (2-64)."), tr("n"), QStringLiteral("8")});
         parser.addOption(
+            {"receive",
+             tr("frame, sweep: the scanner's gain and TGC over the subject's preset, as the auto "
+                "gain sets them (a scan's gain_db and tgc_db_per_cm): dB,dB/cm."),
+             tr("gain,tgc"), QStringLiteral("0,0")});
+        parser.addOption(
             {"frames", tr("rgbd: frames to write at 30 frames/s (1-10000)."), tr("n"), QStringLiteral("30")});
         parser.addOption({"posture", tr("rgbd: lying (a ceiling camera) or sitting (a tripod camera)."),
                           tr("posture"), QStringLiteral("lying")});
@@ -122,6 +127,22 @@ private:
         return t;
     }
 
+    // The renderer, with --receive's gain and TGC over the preset.
+    static sim::BModeRenderer receiving(const QCommandLineParser& parser) {
+        const QStringList parts = parser.value("receive").split(',');
+        bool gainOk = false;
+        bool tgcOk = false;
+        const double gainDb = parts.size() == 2 ? parts[0].toDouble(&gainOk) : 0.0;
+        const double tgcDbPerCm = parts.size() == 2 ? parts[1].toDouble(&tgcOk) : 0.0;
+        if (!gainOk || !tgcOk || std::abs(gainDb) > 60.0 || std::abs(tgcDbPerCm) > 30.0) {
+            throw UsageError("--receive: '" + parser.value("receive").toStdString() +
+                             "' is not gain,tgc in dB (|gain| <= 60) and dB/cm (|tgc| <= 30)");
+        }
+        sim::BModeRenderer renderer;
+        renderer.setReceiveGain(gainDb, tgcDbPerCm);
+        return renderer;
+    }
+
     static sim::Subject firstSubject(const QCommandLineParser& parser, const char* what) {
         if (!parser.isSet("subject") || !parser.isSet("out")) {
             throw UsageError(std::string(what) + " needs --subject FILE and --out PNG");
@@ -139,7 +160,7 @@ private:
         const sim::Subject subject = firstSubject(parser, "frame");
         const sim::ProbePose pose = parser.isSet("probe") ? toPose(poseValues(parser, "probe"))
                                                           : sim::probeOverCca(subject, 0.0, 0.0);
-        sim::BModeRenderer renderer;
+        sim::BModeRenderer renderer = receiving(parser);
         const auto& frame = renderer.render(subject, pose, timeOption(parser));
         writePng(parser.value("out"), frame.grey);
         context.out << tr("rendered %1: contact %2%, indentation %3 mm, plane %4 mm from the CCA axis")
@@ -191,7 +212,7 @@ private:
         }
         const double t0 = timeOption(parser);
         // Each frame's image area at half size, side by side, the path's poses in order, 20 frames/s.
-        sim::BModeRenderer renderer;
+        sim::BModeRenderer renderer = receiving(parser);
         const cv::Rect area = renderer.spec().imageArea();
         const cv::Size tile(area.width / 2, area.height / 2);
         cv::Mat strip(tile.height, tile.width * steps, CV_8UC1, cv::Scalar(0));

@@ -348,6 +348,14 @@ private slots:
         QCOMPARE(d.code, 0);
         const auto j = nlohmann::json::parse(d.out.toStdString());
         QVERIFY(j["cca"].get<bool>());
+        QVERIFY(j["tissue_visible"].get<bool>());
+        // --receive: the scanner's gain over the preset; 40 dB down, the detector sees no tissue.
+        QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--receive", "-40,0"}).code,
+                 0);
+        const auto dim =
+            nlohmann::json::parse(run({"detect", "--spacing-mm", "0.0833", png}).out.toStdString());
+        QVERIFY(!dim["tissue_visible"].get<bool>());
+        QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--receive", "6"}).code, 2);
         QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--probe", "1,2,3"}).code, 2);
         QCOMPARE(run({"simulate", "frame", "--out", png}).code, 2);
         const auto bad = writeFile("bad-subject.json", R"({"id": "x", "cca_depth": 3})");
