@@ -167,6 +167,7 @@ private slots:
                                     .arg(s.id.c_str())
                                     .arg(shownMm)
                                     .arg(f.ccaDepthMm)));
+            QVERIFY(f.showsCcaAt(shownMm));  // the scan's judge takes this lumen for the artery
             const Eigen::Isometry3d& probe = pose.patientFromProbe;
             const double undeformedMm = (anatomyAt(s, 0.0, f.indentationMm).ccaCentre - probe.translation())
                                             .dot(probe.linear().col(2));
@@ -175,6 +176,33 @@ private slots:
             }
         }
         QVERIFY(compared >= 4);
+    }
+
+    // The scan's judge of the held vessel (RenderedFrame::showsCcaAt): a lumen at the artery's depth in the
+    // image, with the image plane through its axis; not one a lumen radius (or 2 mm) away in depth, and not
+    // with the plane beside the artery.
+    void theJudgeTakesOnlyTheArterysLumen_data() {
+        QTest::addColumn<double>("planeOffMm");  // the probe moved across the artery, along the skin
+        QTest::addColumn<double>("depthOffMm");  // the lumen measured this far from the artery's depth
+        QTest::addColumn<bool>("cca");
+        QTest::newRow("on the axis, at its depth") << 0.0 << 0.0 << true;
+        QTest::newRow("on the axis, 1.5 mm deeper") << 0.0 << 1.5 << true;
+        QTest::newRow("on the axis, beyond the lumen") << 0.0 << 4.5 << false;
+        QTest::newRow("on the axis, above the lumen") << 0.0 << -4.5 << false;
+        QTest::newRow("the plane beside it") << 4.0 << 0.0 << false;
+    }
+    void theJudgeTakesOnlyTheArterysLumen() {
+        QFETCH(double, planeOffMm);
+        QFETCH(double, depthOffMm);
+        QFETCH(bool, cca);
+        const Subject s;  // a 3.3 mm lumen radius: a 4.5 mm error is beyond it
+        QVERIFY(s.ccaDiameterMm / 2.0 < 4.0);
+        BModeRenderer renderer;
+        const auto& f = renderer.render(s, probeOverCca(s, planeOffMm, -0.5), 0.0);
+        // Moved along the skin, round the neck: the plane then lies some 3 mm from the axis.
+        QVERIFY2(planeOffMm == 0.0 ? f.planeOffsetMm < 0.1 : f.planeOffsetMm > 2.5,
+                 qPrintable(QString::number(f.planeOffsetMm)));
+        QCOMPARE(f.showsCcaAt(f.ccaDepthMm + depthOffMm), cca);
     }
 
     void noContactIsBlack() {

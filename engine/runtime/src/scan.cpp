@@ -194,11 +194,7 @@ void judge(ScanReport& r, ScanRig& rig, const sim::Subject& subject, const Tally
     // analysis holds lies at the artery's depth in the image (the renderer's, with the tissue above it
     // squashed by the press: the undeformed depth below the pressed face put a held artery several mm off).
     const auto& newest = rig.pilot().newestImage();
-    const sim::ProbeContact& c = rig.patient().contact();
-    const sim::Anatomy a = sim::anatomyAt(subject, endS, std::max(0.0, c.indentationMm));
-    const double trueDepthMm = rig.source().lastFrame().ccaDepthMm;
-    r.heldCca = newest && newest->vessel && r.planeOffsetMm < 2.0 &&
-                std::abs(newest->depthMm - trueDepthMm) < std::max(2.0, a.ccaLumenRadiusMm);
+    r.heldCca = newest && newest->vessel && rig.source().lastFrame().showsCcaAt(newest->depthMm);
 
     if (seq.state() != sequence::State::Holding) {
         r.failures.push_back("not holding: " + r.outcome + " (" + r.reason + ")");

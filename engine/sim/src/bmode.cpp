@@ -237,6 +237,13 @@ Segment describeSegment(std::uint32_t inside) {
 
 }  // namespace
 
+bool RenderedFrame::showsCcaAt(double depthMm) const {
+    constexpr double kPlaneWithinMm = 2.0;  // beyond this the plane misses most of a 6-8 mm lumen
+    constexpr double kDepthWithinMm = 2.0;
+    return planeOffsetMm < kPlaneWithinMm && std::isfinite(ccaDepthMm) &&
+           std::abs(depthMm - ccaDepthMm) < std::max(kDepthWithinMm, ccaLumenRadiusMm);
+}
+
 BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec) {
     // The point-spread function's Gaussians (FWHM = the resolutions), cut at two standard deviations (96% of
     // the energy): along the beam (the transposed field's rows) and across it.
@@ -336,6 +343,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         }
     }
     const double rigidSpanMm = 2.0 * rOuterMm;
+    frame_.ccaLumenRadiusMm = a.ccaLumenRadiusMm;
     frame_.ccaDepthMm = beamDot <= 1e-6              ? std::numeric_limits<double>::quiet_NaN()
                         : std::isfinite(rigidFromMm) ? rigidFromMm + rOuterMm
                                                      : ccaTopMm + rOuterMm;

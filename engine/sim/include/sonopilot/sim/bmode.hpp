@@ -30,6 +30,13 @@ struct RenderedFrame {
     /// applied (the tissue above the artery is squashed and the artery moves down with it). NaN where the
     /// beam runs along the axis.
     double ccaDepthMm = 0.0;
+    double ccaLumenRadiusMm = 0.0;  ///< the artery's lumen radius (compressed as the press leaves it)
+
+    /// Whether a lumen an analysis measured `depthMm` below the face in this frame is the CCA: the image
+    /// plane passes within 2 mm of the artery's axis, and the depth is the artery's in the image (ccaDepthMm,
+    /// with the press's deformation), to within its lumen radius or 2 mm. The scan's judge of the held
+    /// vessel.
+    [[nodiscard]] bool showsCcaAt(double depthMm) const;
 };
 
 class BModeRenderer {
