@@ -199,6 +199,42 @@ private slots:
         QCOMPARE(b.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Timeout);
     }
 
+    // The drain of a cycle: one read takes what is queued; a frame sent after it is the next drain's.
+    void socketCanDrainsWhatIsQueuedOnce() {
+        auto [a, b] = transportPair();
+        const auto sendId = [&a](canid_t id) {
+            can_frame f{};
+            f.can_id = id;
+            return a.send(f) == CanIoStatus::Ok;
+        };
+        QVERIFY(sendId(0x181) && sendId(0x182));
+        can_frame in{};
+        QCOMPARE(b.receiveQueued(in), CanIoStatus::Ok);
+        QCOMPARE(in.can_id, canid_t{0x181});
+        QVERIFY(sendId(0x183));  // arrives during the drain
+        QCOMPARE(b.receiveQueued(in), CanIoStatus::Ok);
+        QCOMPARE(in.can_id, canid_t{0x182});
+        QCOMPARE(b.receiveQueued(in), CanIoStatus::Timeout);  // the batch emptied the queue: this drain ends
+        QCOMPARE(b.receiveQueued(in), CanIoStatus::Ok);       // the next drain reads it
+        QCOMPARE(in.can_id, canid_t{0x183});
+        QCOMPARE(b.receiveQueued(in), CanIoStatus::Timeout);
+        QCOMPARE(b.receiveQueued(in), CanIoStatus::Timeout);  // nothing queued: a read that finds nothing
+        // A full batch may not have emptied the queue: the drain reads on.
+        for (int i = 0; i < static_cast<int>(SocketCanTransport::kBatch) + 3; ++i) {
+            QVERIFY(sendId(0x200U + static_cast<canid_t>(i)));
+        }
+        int drained = 0;
+        while (b.receiveQueued(in) == CanIoStatus::Ok) {
+            QCOMPARE(in.can_id, 0x200U + static_cast<canid_t>(drained));
+            ++drained;
+        }
+        QCOMPARE(drained, static_cast<int>(SocketCanTransport::kBatch) + 3);
+        // And receive() still reads the socket itself.
+        QVERIFY(sendId(0x184));
+        QCOMPARE(b.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+        QCOMPARE(in.can_id, canid_t{0x184});
+    }
+
     void socketCanBatchMarksTheMalformedMessageInPlace() {
         std::array<int, 2> fds{};
         QCOMPARE(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds.data()), 0);

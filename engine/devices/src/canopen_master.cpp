@@ -392,7 +392,7 @@ void CanOpenMaster::advanceStartUp(double nowS) {
 RobotFeedback CanOpenMaster::read(double nowS) {
     can_frame f{};
     for (int budget = 0; budget < 256; ++budget) {
-        const CanIoStatus status = bus_.receive(f, std::chrono::milliseconds(0));
+        const CanIoStatus status = bus_.receiveQueued(f);
         if (status == CanIoStatus::Malformed) {
             ++counters_.malformed;
             continue;

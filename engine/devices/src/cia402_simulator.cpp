@@ -102,7 +102,7 @@ void Cia402Simulator::pump(double nowS) {
         }
     }
     can_frame f{};
-    while (bus_.receive(f, std::chrono::milliseconds(0)) == CanIoStatus::Ok) {
+    while (bus_.receiveQueued(f) == CanIoStatus::Ok) {
         if (busOff_) {
             continue;  // nothing passes a bus-off controller
         }
@@ -111,10 +111,13 @@ void Cia402Simulator::pump(double nowS) {
         }
         handle(f, nowS);
     }
+    // The drives' heartbeats due now go out together (one system call, as the TPDOs do).
+    std::array<can_frame, kDrives> heartbeats{};
+    std::size_t due = 0;
     for (Drive& d : drives_) {
         const std::uint32_t periodMs = d.od.at(key(kProducerHeartbeatMs));
         if (periodMs > 0 && !d.silent && nowS - d.lastHeartbeatS >= periodMs / 1000.0 - 1e-9) {
-            send(frame(kHeartbeatBase + d.node, {static_cast<std::uint8_t>(d.nmt)}));
+            heartbeats[due++] = frame(kHeartbeatBase + d.node, {static_cast<std::uint8_t>(d.nmt)});
             d.lastHeartbeatS = nowS;
         }
         // The drive's own watch on the master, armed as soon as its consumer time is set (not at the master's
@@ -128,6 +131,9 @@ void Cia402Simulator::pump(double nowS) {
             d.state != Cia402State::Fault) {
             fault(d, 0x8130);
         }
+    }
+    if (due > 0) {
+        send(std::span<const can_frame>(heartbeats.data(), due));
     }
 }
 

@@ -159,7 +159,16 @@ CanIoStatus SocketCanTransport::readBatch() noexcept {
     }
     rxNext_ = 0;
     rxCount_ = static_cast<std::size_t>(n);
+    drained_ = rxCount_ < kBatch;
     return CanIoStatus::Ok;
+}
+
+CanIoStatus SocketCanTransport::receiveQueued(can_frame& frame) noexcept {
+    if (rxNext_ == rxCount_ && drained_) {
+        drained_ = false;  // the next drain reads again
+        return CanIoStatus::Timeout;
+    }
+    return receive(frame, std::chrono::milliseconds(0));
 }
 
 CanIoStatus SocketCanTransport::receive(can_frame& frame, std::chrono::milliseconds timeout) noexcept {

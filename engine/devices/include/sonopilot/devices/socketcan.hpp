@@ -73,6 +73,11 @@ public:
     /// The next received frame. Frames already read in a batch come first; otherwise waits up to `timeout`
     /// (zero: only what is queued now) and reads what is queued.
     [[nodiscard]] CanIoStatus receive(can_frame& frame, std::chrono::milliseconds timeout) noexcept;
+    /// receive(frame, 0) for a loop that drains the queue once a cycle, until Timeout: a batch that read
+    /// fewer than kBatch frames emptied the queue, so once its frames are taken the next call says Timeout
+    /// without a system call (on the virtual patient a third of a control cycle's). A frame that arrived in
+    /// between is the next drain's.
+    [[nodiscard]] CanIoStatus receiveQueued(can_frame& frame) noexcept;
     [[nodiscard]] const std::string& name() const noexcept { return name_; }
     /// Restarts a bus-off controller: libsocketcan's can_do_restart for a named interface (needs
     /// CAP_NET_ADMIN), the given restarter for a descriptor. Returns false when it could not.
@@ -94,6 +99,7 @@ private:
     std::array<unsigned, kBatch> rxSize_{};
     std::size_t rxNext_ = 0;
     std::size_t rxCount_ = 0;
+    bool drained_ = false;  ///< the last batch read emptied the queue (receiveQueued)
     std::function<bool()> restarter_;
     std::uint32_t kernelDropsSeen_ = 0;  ///< the kernel's running count, as last read
     std::uint32_t kernelDropsTaken_ = 0;
