@@ -3,8 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 
 #include "sonopilot/core/units.hpp"
 
@@ -147,12 +147,15 @@ double Kinematics::condition(const Eigen::Isometry3d& probe, const Joints& joint
     }
     Jacobian scaled = *j;
     scaled.rightCols<3>() /= geometry_.characteristicLengthMm;
-    const Eigen::JacobiSVD<Jacobian> svd(scaled);
-    const auto& s = svd.singularValues();
-    if (!(s[5] > 0.0)) {
+    // The singular values' ratio, from the eigenvalues of J^T J (their squares; ascending): a symmetric 6 x 6
+    // solve, several times cheaper than the SVD on every command, and exact enough far beyond
+    // motion.max_condition (a relative 1e-16 of the largest squared value bounds conditions near 1e8).
+    const Eigen::SelfAdjointEigenSolver<Jacobian> eigen(scaled.transpose() * scaled, Eigen::EigenvaluesOnly);
+    const auto& squared = eigen.eigenvalues();
+    if (!(squared[0] > 0.0)) {
         return std::numeric_limits<double>::infinity();
     }
-    return s[0] / s[5];
+    return std::sqrt(squared[5] / squared[0]);
 }
 
 FkResult Kinematics::newton(const Joints& joints, const Eigen::Isometry3d& start, double toleranceJoint,
