@@ -129,17 +129,14 @@ private:
 
     // The renderer, with --receive's gain and TGC over the preset.
     static sim::BModeRenderer receiving(const QCommandLineParser& parser) {
-        const QStringList parts = parser.value("receive").split(',');
-        bool gainOk = false;
-        bool tgcOk = false;
-        const double gainDb = parts.size() == 2 ? parts[0].toDouble(&gainOk) : 0.0;
-        const double tgcDbPerCm = parts.size() == 2 ? parts[1].toDouble(&tgcOk) : 0.0;
-        if (!gainOk || !tgcOk || std::abs(gainDb) > 60.0 || std::abs(tgcDbPerCm) > 30.0) {
-            throw UsageError("--receive: '" + parser.value("receive").toStdString() +
+        const std::string text = parser.value("receive").toStdString();
+        const auto values = parseNumbers<2>(text);
+        if (!values || std::abs((*values)[0]) > 60.0 || std::abs((*values)[1]) > 30.0) {
+            throw UsageError("--receive: '" + text +
                              "' is not gain,tgc in dB (|gain| <= 60) and dB/cm (|tgc| <= 30)");
         }
         sim::BModeRenderer renderer;
-        renderer.setReceiveGain(gainDb, tgcDbPerCm);
+        renderer.setReceiveGain((*values)[0], (*values)[1]);
         return renderer;
     }
 

@@ -356,6 +356,8 @@ private slots:
             nlohmann::json::parse(run({"detect", "--spacing-mm", "0.0833", png}).out.toStdString());
         QVERIFY(!dim["tissue_visible"].get<bool>());
         QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--receive", "6"}).code, 2);
+        QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--receive", "nan,0"}).code,
+                 2);
         QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--probe", "1,2,3"}).code, 2);
         QCOMPARE(run({"simulate", "frame", "--out", png}).code, 2);
         const auto bad = writeFile("bad-subject.json", R"({"id": "x", "cca_depth": 3})");

@@ -39,6 +39,16 @@ private slots:
             QCOMPARE((*values)[5], last);
         }
     }
+    void otherCountsOfNumbers() {
+        const auto two = parseNumbers<2>(" -6.5, 2 ");
+        QVERIFY(two.has_value());
+        QCOMPARE((*two)[0], -6.5);
+        QCOMPARE((*two)[1], 2.0);
+        QVERIFY(!parseNumbers<2>("6").has_value());
+        QVERIFY(!parseNumbers<2>("6,1,2").has_value());
+        QVERIFY(!parseNumbers<2>("nan,0").has_value());
+        QVERIFY(!parseNumbers<1>("").has_value());
+    }
 
     void conversions_data() {
         QTest::addColumn<double>("deg");

@@ -5,8 +5,7 @@
 
 namespace sonopilot {
 
-std::optional<std::array<double, 6>> parseSixNumbers(std::string_view text) {
-    std::array<double, 6> values{};
+bool parseNumbers(std::string_view text, std::span<double> values) {
     const char* p = text.data();
     const char* end = text.data() + text.size();
     const auto skipBlanks = [&] {
@@ -18,7 +17,7 @@ std::optional<std::array<double, 6>> parseSixNumbers(std::string_view text) {
         skipBlanks();
         if (i > 0) {
             if (p == end || *p != ',') {
-                return std::nullopt;
+                return false;
             }
             ++p;
             skipBlanks();
@@ -26,20 +25,17 @@ std::optional<std::array<double, 6>> parseSixNumbers(std::string_view text) {
         if (p != end && *p == '+') {
             ++p;  // from_chars takes no leading plus
             if (p != end && *p == '-') {
-                return std::nullopt;
+                return false;
             }
         }
         const auto [next, error] = std::from_chars(p, end, values[i]);
         if (error != std::errc() || !std::isfinite(values[i])) {
-            return std::nullopt;
+            return false;
         }
         p = next;
     }
     skipBlanks();
-    if (p != end) {
-        return std::nullopt;
-    }
-    return values;
+    return p == end;
 }
 
 }  // namespace sonopilot

@@ -321,8 +321,9 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
             // the analysis follows the vessel as it rises in the image. The press goes to its depth below the
             // recorded skin, or that far below this pose where this lies above the recorded skin.
             if (in.forceN && *in.forceN > params_.ijvLightForceN && travelMm_ < kMaxLiftMm) {
-                cmd_ = translated(cmd_, {0.0, 0.0, -0.5 * params_.approachSpeedMmS * dtS_});
-                travelMm_ += 0.5 * params_.approachSpeedMmS * dtS_;
+                const double step = 0.5 * params_.approachSpeedMmS * dtS_;
+                cmd_ = translated(cmd_, {0.0, 0.0, -step});
+                travelMm_ += step;
                 break;
             }
             if (travelMm_ > 0.0) {
