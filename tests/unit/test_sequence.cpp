@@ -97,6 +97,30 @@ struct Script {
             (void)cycle(k % 10 == 0 ? std::optional<ImageFeedback>(next()) : std::nullopt);
         }
     }
+    // From the search to the end of the IJV test on a vessel `depthMm` deep, which the 7 mm press collapses
+    // to 2 mm where `vein` (the artery keeps its 7 mm); returns the state the test ended in.
+    State pressVesselAt(double depthMm, bool vein) {
+        runUntil(State::IjvTest, 120.0, [&] { return vesselFrame(depthMm); });
+        if (seq.state() != State::IjvTest) {
+            return seq.state();
+        }
+        const double entryZ = setpoint.translation().z();  // the beam is base -z: pressed is lower
+        for (int k = 0; k < static_cast<int>(20.0 / kCycleS) && seq.state() == State::IjvTest; ++k) {
+            std::optional<ImageFeedback> f;
+            if (k % 10 == 0) {
+                f = vesselFrame(depthMm);
+                if (vein && setpoint.translation().z() < entryZ - 3.0) {
+                    f->diameterMm = 2.0;
+                    f->followedDiameterMm = 2.0;
+                }
+            }
+            (void)cycle(f);
+        }
+        for (int k = 0; k < static_cast<int>(10.0 / kCycleS) && seq.state() == State::Retracting; ++k) {
+            (void)cycle();
+        }
+        return seq.state();
+    }
     // Down to contact: starts, approaches off the skin, then the frame that shows tissue.
     void reachContact() {
         seq.start(t);
@@ -393,6 +417,68 @@ private slots:
         QVERIFY(skin);
         QVERIFY2(std::abs(skin->depthMm(lowest) - SequenceParams{}.ijvPressMm) < 0.1,
                  qPrintable(QString::number(skin->depthMm(lowest))));
+    }
+
+    // The search's last frame can miss the vessel it found (a frame without it as the probe arrives back at
+    // its widest): the IJV test then judges the first vessel it measures, and the analysis follows that one
+    // from there on, through the intima search.
+    void theIjvTestFollowsTheFirstVesselItMeasures() {
+        Script s;
+        s.reachCcaSearch();
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        // The vessel shows only on the way out: back at its widest the frames miss it.
+        const double searchS = s.t;
+        s.runUntil(State::IjvTest, 120.0, [&] {
+            const double sinceS = s.t - searchS;
+            return sinceS > 3.0 && sinceS < 4.5 ? s.vesselFrame(15.0, false) : s.image(true);
+        });
+        QCOMPARE(s.seq.state(), State::IjvTest);
+        QVERIFY(!s.seq.followDepthMm());
+        s.runUntil(State::IntimaSearch, 20.0, [&] { return s.vesselFrame(12.0); });
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        QVERIFY(s.seq.followDepthMm());
+        QVERIFY2(std::abs(*s.seq.followDepthMm() - 12.0) < 0.5,
+                 qPrintable(QString::number(*s.seq.followDepthMm())));
+    }
+
+    // The cap on IJV attempts (the paper's robot got trapped pressing veins) counts per search: veins
+    // rejected before a hold do not count against the search that follows a lost hold. Three in one search
+    // retract.
+    void theIjvCapCountsPerSearch_data() {
+        QTest::addColumn<int>("veinsBefore");  // rejected before the artery is found and held
+        QTest::addColumn<int>("veinsAfter");   // rejected after the hold is lost (-1: not held)
+        QTest::addColumn<State>("expected");
+        const int cap = SequenceParams{}.maxIjvAttempts;
+        QTest::newRow("the cap in one search") << cap << -1 << State::Faulted;
+        QTest::newRow("under the cap before and after a lost hold") << cap - 1 << cap - 1 << State::Holding;
+    }
+    void theIjvCapCountsPerSearch() {
+        QFETCH(int, veinsBefore);
+        QFETCH(int, veinsAfter);
+        QFETCH(State, expected);
+        Script s;
+        s.reachCcaSearch();
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        double depthMm = 6.0;  // each vein at its own depth: a rejected one stays excluded where it was
+        for (int i = 0; i < veinsBefore; ++i) {
+            const State after = s.pressVesselAt(depthMm += 7.0, true);
+            QCOMPARE(after, i + 1 < SequenceParams{}.maxIjvAttempts ? State::CcaSearch : State::Faulted);
+        }
+        if (veinsAfter >= 0) {
+            const double ccaMm = 40.0;
+            QCOMPARE(s.pressVesselAt(ccaMm, false), State::IntimaSearch);
+            s.runUntil(State::Holding, 60.0, [&] { return s.vesselFrame(ccaMm); });
+            QCOMPARE(s.seq.state(), State::Holding);
+            s.runUntil(State::CcaSearch, 3.0, [&] { return s.image(true); });  // the artery is lost
+            QCOMPARE(s.seq.state(), State::CcaSearch);
+            for (int i = 0; i < veinsAfter; ++i) {
+                QCOMPARE(s.pressVesselAt(depthMm += 7.0, true), State::CcaSearch);
+            }
+            QCOMPARE(s.pressVesselAt(ccaMm, false), State::IntimaSearch);
+            s.runUntil(State::Holding, 60.0, [&] { return s.vesselFrame(ccaMm); });
+        }
+        QCOMPARE(s.seq.state(), expected);
+        QCOMPARE(s.seq.ijvRejections(), veinsBefore + std::max(0, veinsAfter));
     }
 
     void startIsRefusedWhileTheRobotIsNotReady() {
