@@ -481,6 +481,42 @@ private slots:
         QCOMPARE(s.seq.ijvRejections(), veinsBefore + std::max(0, veinsAfter));
     }
 
+    // The last pass across the artery stops where a clear intima score peaks near the lumen's widest: the
+    // widest is blunt, and a vein beside the artery skews it, so the intima can lie a millimetre from it. A
+    // score peak further off is another vessel's wall, or speckle, and the widest stands.
+    void theLastPassStopsOnTheIntimaNearTheWidest_data() {
+        QTest::addColumn<double>("scorePeakMm");  // from the lumen's widest, along the scan
+        QTest::addColumn<double>("stopMm");       // where the hold should be, from the widest
+        QTest::newRow("the intima at the widest") << 0.0 << 0.0;
+        QTest::newRow("the intima 1 mm beside it") << 1.0 << 1.0;
+        QTest::newRow("a bright echo 2.5 mm beside it") << 2.5 << 0.0;
+    }
+    void theLastPassStopsOnTheIntimaNearTheWidest() {
+        QFETCH(double, scorePeakMm);
+        QFETCH(double, stopMm);
+        Script s;
+        s.reachCcaSearch();
+        s.runUntil(State::IntimaSearch, 120.0, [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        // The artery's axis lies 0.4 mm along the probe's y (the elevation) from where the search began.
+        const Eigen::Vector3d origin = s.setpoint.translation();
+        const Eigen::Vector3d across = s.setpoint.linear().col(1);
+        const auto offsetMm = [&] { return (s.setpoint.translation() - origin).dot(across) - 0.4; };
+        const auto frameHere = [&] {
+            ImageFeedback f = s.vesselFrame();
+            const double u = offsetMm();
+            const double radiusMm = 3.5;
+            f.diameterMm = 2.0 * std::sqrt(std::max(0.01, radiusMm * radiusMm - u * u));
+            f.followedDiameterMm = f.diameterMm;
+            const double fromPeak = (u - scorePeakMm) / 0.25;
+            f.intimaScore = 450 + static_cast<int>(250.0 * std::exp(-0.5 * fromPeak * fromPeak));
+            return f;
+        };
+        s.runUntil(State::Holding, 120.0, frameHere);
+        QCOMPARE(s.seq.state(), State::Holding);
+        QVERIFY2(std::abs(offsetMm() - stopMm) < 0.2, qPrintable(QString::number(offsetMm())));
+    }
+
     void startIsRefusedWhileTheRobotIsNotReady() {
         Script s;
         s.seq.start(s.t);

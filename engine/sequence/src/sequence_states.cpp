@@ -30,8 +30,13 @@ constexpr double kAlignBeyond = 2.0;       // z: the alignment is looked for thi
 constexpr double kScoreWindowRad = 0.75 * kDeg;  // z: the score is averaged this far either side
 constexpr double kClearScoreRatio = 1.2;  // z: a score peak this far above the turn's median is the intima
 constexpr double kScoreNearMm = 0.75;     // y: the best score is taken this close to the peak
-constexpr double kScoreWindowMm = 0.15;   // y, last pass: the score is averaged this far either side
-constexpr double kArrivedAlongMm = 0.05;  // y: the setpoint is at the peak this close to it
+// y, last pass: a clear score peak is the intima this close to the lumen's widest. The widest is blunt (at
+// 1.25 mm off the axis of a 7 mm lumen the chord is still 93% of it) and a vein beside the artery skews
+// it: with 0.75 mm, holds on the hard cohort stopped at the widest 0.8-1.2 mm off the axis while a clear
+// score peak lay on it (hard 60: 28 -> 31 held with 1.25 mm, 30 with 1 and 2 mm; the default 100 unchanged).
+constexpr double kLastPassScoreNearMm = 1.25;
+constexpr double kScoreWindowMm = 0.15;          // y, last pass: the score is averaged this far either side
+constexpr double kArrivedAlongMm = 0.05;         // y: the setpoint is at the peak this close to it
 constexpr double kArrivedAboutRad = 0.1 * kDeg;  // z: likewise
 constexpr double kNearSkinMm = 4.0;   // surface path: the last part of each step down is at approach speed
 constexpr int kPeakFrames = 20;       // y, last pass: frames at the peak (a heartbeat) that may show the 80%
@@ -579,7 +584,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 // its top, cannot place as closely.
                 peakAt_ = *peak;
                 const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
-                if (const auto best = profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kScoreNearMm);
+                if (const auto best = profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kLastPassScoreNearMm);
                     y && finalPass && best) {
                     // Only a clear peak: where the intima does not show (an artery pitched across the
                     // image, say) the best score near the widest is speckle, anywhere within the window.
