@@ -517,6 +517,54 @@ private slots:
         QVERIFY2(std::abs(offsetMm() - stopMm) < 0.2, qPrintable(QString::number(offsetMm())));
     }
 
+    // Where the last pass across the artery shows no clear intima, the array is not aligned with it (the z
+    // pass misled by breathing, or the neck turned since): the z pass runs again, then the last pass, and the
+    // hold is aligned and on the axis. Here the artery turns 3 degrees as the last pass begins.
+    void aLastPassWithoutTheIntimaAlignsAgain() {
+        constexpr double kDegree = 3.14159265358979323846 / 180.0;
+        Script s;
+        s.reachCcaSearch();
+        s.runUntil(State::IntimaSearch, 120.0, [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        const Eigen::Isometry3d entry = s.setpoint;
+        const auto yawDeg = [&] {
+            const Eigen::Matrix3d r = entry.linear().transpose() * s.setpoint.linear();
+            return std::atan2(r(1, 0), r(0, 0)) / kDegree;
+        };
+        // The artery's axis 0.4 mm along the probe's y (the elevation) from where the search began.
+        const auto offsetMm = [&] {
+            return (s.setpoint.translation() - entry.translation()).dot(entry.linear().col(1)) - 0.4;
+        };
+        double arteryYawDeg = 0.0;
+        bool rotated = false;
+        double lastYawDeg = 0.0;
+        double offsetAtLastTurnMm = offsetMm();
+        const auto frameHere = [&] {
+            const double yaw = yawDeg();
+            const double u = offsetMm();
+            if (std::abs(yaw - lastYawDeg) > 0.01) {
+                lastYawDeg = yaw;
+                offsetAtLastTurnMm = u;
+                rotated = rotated || std::abs(yaw) > 1.0;
+            } else if (rotated && arteryYawDeg == 0.0 && std::abs(u - offsetAtLastTurnMm) > 0.5) {
+                arteryYawDeg = 3.0;  // the z pass is done and the last pass under way: the neck turns
+            }
+            ImageFeedback f = s.vesselFrame();
+            f.diameterMm = 2.0 * std::sqrt(std::max(0.01, 3.5 * 3.5 - u * u));
+            f.followedDiameterMm = f.diameterMm;
+            // The specular intima shows only on the axis and aligned with it.
+            const double across = u / 0.25;
+            const double turn = (yaw - arteryYawDeg) / 0.5;
+            f.intimaScore = 450 + static_cast<int>(250.0 * std::exp(-0.5 * (across * across + turn * turn)));
+            return f;
+        };
+        s.runUntil(State::Holding, 120.0, frameHere);
+        QCOMPARE(s.seq.state(), State::Holding);
+        QCOMPARE(arteryYawDeg, 3.0);
+        QVERIFY2(std::abs(yawDeg() - arteryYawDeg) < 0.5, qPrintable(QString::number(yawDeg())));
+        QVERIFY2(std::abs(offsetMm()) < 0.2, qPrintable(QString::number(offsetMm())));
+    }
+
     void startIsRefusedWhileTheRobotIsNotReady() {
         Script s;
         s.seq.start(s.t);

@@ -43,6 +43,11 @@ constexpr int kPeakFrames = 20;       // y, last pass: frames at the peak (a hea
 constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
 constexpr double kMaxCrossMm = 15.0;  // or after this far across it
 constexpr int kMaxRecentres = 2;
+// y, last pass: where it shows no clear intima, the z pass and this one run once more (our addition: the
+// paper has one of each). On the hard cohort the z pass often ended 2-3 degrees off under breathing, and the
+// last pass then stopped on the lumen's widest alone, a millimetre and more off the axis (hard 60: 31 -> 34
+// held, hard 61-120: 9 -> 17, default 100: 93 -> 94).
+constexpr int kMaxRealigns = 1;
 constexpr std::size_t kMinHeldCurvatures = 5;  // hold: frames of chord curvature that judge the alignment
 // hold: aligned while the curvature's median stays above -4 k sin^2(3 deg) (k, see LumenProfile)
 constexpr double kAlignedCurvature = 4.0 * 0.75 * 0.0523 * 0.0523;
@@ -453,6 +458,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
 void ProbeSequence::beginIntimaSearch(double tS) {
     axis_ = Axis::Y;
     recentred_ = 0;
+    realigned_ = 0;
     intimaPass_ = 0;
     // Back from the hold with the array still aligned (the chord's curvature over the last frames held): the
     // artery moved across, not round (a head turn about the neck's axis, a swallow), and only the last y pass
@@ -510,7 +516,8 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     // score hardly changes across it; each scan here also fits the lumen's diameter profile (LumenProfile:
     // the chord is widest on the axis, and the mean chord widest when aligned, at any angle or offset) and
     // stops only at its peak: the first two passes at the peak alone, the last where the peak and the paper's
-    // rule (80% of the best score) agree. The extra passes and the profile are our choices.
+    // rule (80% of the best score) agree. Where the last shows no clear intima, the z pass and the last run
+    // again (kMaxRealigns). The extra passes and the profile are our choices.
     const bool y = axis_ == Axis::Y;
     const double range = y ? params_.intimaRangeMm : params_.intimaRangeDeg * kDeg;
     const double speed = y ? params_.intimaSpeedMmS : params_.intimaSpeedDegS * kDeg;
@@ -590,6 +597,19 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                     // image, say) the best score near the widest is speckle, anywhere within the window.
                     if (best->mean >= kClearScoreRatio * best->typical) {
                         peakAt_ = best->pos;
+                    } else if (realigned_ < kMaxRealigns) {
+                        // No intima across the artery: the array is not aligned with it (the z pass was
+                        // misled by breathing, or the neck moved since). Onto the widest, and the z pass
+                        // again, then this one.
+                        ++realigned_;
+                        kLog.log(log::Level::Debug,
+                                 "intima search: no clear intima across the artery; aligning again");
+                        centre_ = poseAt(peakAt_);
+                        sweepPos_ = 0.0;
+                        intimaPass_ = 1;
+                        axis_ = Axis::Z;
+                        setPhase(Phase::ToStart);
+                        break;
                     }
                     scoreFloor_ = best->typical;
                 }

@@ -226,6 +226,7 @@ private:
     [[nodiscard]] double placedAt(double tS) const;  ///< interpolated; clamped to the ring's span
     int framesAtPeak_ = 0;                           ///< final approach: frames taken at the peak
     int recentred_ = 0;
+    int realigned_ = 0;  ///< z passes run again in this intima search, where the last pass saw no intima
     bool partialSeen_ = false;
     std::array<int, 3> recent_{};  ///< the intima search's last metric values, for their median
     std::size_t recentCount_ = 0;
