@@ -90,6 +90,21 @@ struct Script {
         }
         return f;
     }
+    // A frame of a 7 mm artery whose axis lies `offsetMm` across the image plane: the chord is the lumen's
+    // there, and the score 450 over the wall's plain echo plus up to 250 of specular intima, `intima` (0-1)
+    // of it.
+    ImageFeedback arteryFrame(double offsetMm, double intima) {
+        constexpr double kRadiusMm = 3.5;
+        ImageFeedback f = vesselFrame();
+        f.diameterMm = 2.0 * std::sqrt(std::max(0.01, kRadiusMm * kRadiusMm - offsetMm * offsetMm));
+        f.followedDiameterMm = f.diameterMm;
+        f.intimaScore = 450 + static_cast<int>(250.0 * intima);
+        return f;
+    }
+    // How far the setpoint has moved along the probe's y (the elevation: across the artery) from `from`.
+    [[nodiscard]] double acrossFromMm(const Eigen::Isometry3d& from) const {
+        return (setpoint.translation() - from.translation()).dot(from.linear().col(1));
+    }
     // Cycles until `state` (or `seconds` pass), a frame every 50 ms from `next()`.
     template <typename Frame>
     void runUntil(State state, double seconds, Frame next) {
@@ -498,19 +513,13 @@ private slots:
         s.reachCcaSearch();
         s.runUntil(State::IntimaSearch, 120.0, [&] { return s.vesselFrame(); });
         QCOMPARE(s.seq.state(), State::IntimaSearch);
-        // The artery's axis lies 0.4 mm along the probe's y (the elevation) from where the search began.
-        const Eigen::Vector3d origin = s.setpoint.translation();
-        const Eigen::Vector3d across = s.setpoint.linear().col(1);
-        const auto offsetMm = [&] { return (s.setpoint.translation() - origin).dot(across) - 0.4; };
+        // The artery's axis lies 0.4 mm across from where the search began.
+        const Eigen::Isometry3d entry = s.setpoint;
+        const auto offsetMm = [&] { return s.acrossFromMm(entry) - 0.4; };
         const auto frameHere = [&] {
-            ImageFeedback f = s.vesselFrame();
             const double u = offsetMm();
-            const double radiusMm = 3.5;
-            f.diameterMm = 2.0 * std::sqrt(std::max(0.01, radiusMm * radiusMm - u * u));
-            f.followedDiameterMm = f.diameterMm;
             const double fromPeak = (u - scorePeakMm) / 0.25;
-            f.intimaScore = 450 + static_cast<int>(250.0 * std::exp(-0.5 * fromPeak * fromPeak));
-            return f;
+            return s.arteryFrame(u, std::exp(-0.5 * fromPeak * fromPeak));
         };
         s.runUntil(State::Holding, 120.0, frameHere);
         QCOMPARE(s.seq.state(), State::Holding);
@@ -531,10 +540,8 @@ private slots:
             const Eigen::Matrix3d r = entry.linear().transpose() * s.setpoint.linear();
             return std::atan2(r(1, 0), r(0, 0)) / kDegree;
         };
-        // The artery's axis 0.4 mm along the probe's y (the elevation) from where the search began.
-        const auto offsetMm = [&] {
-            return (s.setpoint.translation() - entry.translation()).dot(entry.linear().col(1)) - 0.4;
-        };
+        // The artery's axis lies 0.4 mm across from where the search began.
+        const auto offsetMm = [&] { return s.acrossFromMm(entry) - 0.4; };
         double arteryYawDeg = 0.0;
         bool rotated = false;
         double lastYawDeg = 0.0;
@@ -549,14 +556,10 @@ private slots:
             } else if (rotated && arteryYawDeg == 0.0 && std::abs(u - offsetAtLastTurnMm) > 0.5) {
                 arteryYawDeg = 3.0;  // the z pass is done and the last pass under way: the neck turns
             }
-            ImageFeedback f = s.vesselFrame();
-            f.diameterMm = 2.0 * std::sqrt(std::max(0.01, 3.5 * 3.5 - u * u));
-            f.followedDiameterMm = f.diameterMm;
             // The specular intima shows only on the axis and aligned with it.
             const double across = u / 0.25;
             const double turn = (yaw - arteryYawDeg) / 0.5;
-            f.intimaScore = 450 + static_cast<int>(250.0 * std::exp(-0.5 * (across * across + turn * turn)));
-            return f;
+            return s.arteryFrame(u, std::exp(-0.5 * (across * across + turn * turn)));
         };
         s.runUntil(State::Holding, 120.0, frameHere);
         QCOMPARE(s.seq.state(), State::Holding);

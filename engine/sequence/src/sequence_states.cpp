@@ -591,8 +591,10 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 // its top, cannot place as closely.
                 peakAt_ = *peak;
                 const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
-                if (const auto best = profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kLastPassScoreNearMm);
-                    y && finalPass && best) {
+                const auto best = y && finalPass
+                                      ? profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kLastPassScoreNearMm)
+                                      : std::nullopt;
+                if (best) {
                     // Only a clear peak: where the intima does not show (an artery pitched across the
                     // image, say) the best score near the widest is speckle, anywhere within the window.
                     if (best->mean >= kClearScoreRatio * best->typical) {
@@ -606,7 +608,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                                  "intima search: no clear intima across the artery; aligning again");
                         centre_ = poseAt(peakAt_);
                         sweepPos_ = 0.0;
-                        intimaPass_ = 1;
+                        intimaPass_ = 1;  // the z pass, the second
                         axis_ = Axis::Z;
                         setPhase(Phase::ToStart);
                         break;
