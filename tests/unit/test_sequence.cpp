@@ -434,10 +434,10 @@ private slots:
                  qPrintable(QString::number(skin->depthMm(lowest))));
     }
 
-    // The search's last frame can miss the vessel it found (a frame without it as the probe arrives back at
-    // its widest): the IJV test then judges the first vessel it measures, and the analysis follows that one
-    // from there on, through the intima search.
-    void theIjvTestFollowsTheFirstVesselItMeasures() {
+    // The search's last frames can miss the vessel it crossed (frames without it as the probe arrives back
+    // at its widest): the IJV test follows the vessel at the depth the crossing saw it all the same, and the
+    // analysis' followed lumen from there on, through the press and into the intima search.
+    void theIjvTestFollowsTheVesselCrossed() {
         Script s;
         s.reachCcaSearch();
         QCOMPARE(s.seq.state(), State::CcaSearch);
@@ -448,11 +448,48 @@ private slots:
             return sinceS > 3.0 && sinceS < 4.5 ? s.vesselFrame(15.0, false) : s.image(true);
         });
         QCOMPARE(s.seq.state(), State::IjvTest);
-        QVERIFY(!s.seq.followDepthMm());
-        s.runUntil(State::IntimaSearch, 20.0, [&] { return s.vesselFrame(12.0); });
+        QVERIFY(s.seq.followDepthMm());
+        QVERIFY2(std::abs(*s.seq.followDepthMm() - 15.0) < 0.01,
+                 qPrintable(QString::number(*s.seq.followDepthMm())));
+        s.runUntil(State::IntimaSearch, 20.0, [&] { return s.vesselFrame(12.0); });  // it rose in the image
         QCOMPARE(s.seq.state(), State::IntimaSearch);
         QVERIFY(s.seq.followDepthMm());
         QVERIFY2(std::abs(*s.seq.followDepthMm() - 12.0) < 0.5,
+                 qPrintable(QString::number(*s.seq.followDepthMm())));
+    }
+
+    // An IJV over the CCA: once the vein is rejected, the search crossing the artery under it sees the vein
+    // on every other frame, and may begin on a few frames of a spurious wide band. The crossing places the
+    // artery all the same, and the IJV test follows the artery, not the vein the newest frame shows.
+    void theSearchPlacesTheArteryUnderARejectedVein_data() {
+        QTest::addColumn<int>("spuriousFrames");  // of a 13 mm band 27 mm deep, where the crossing begins
+        QTest::newRow("the vein on every other frame") << 0;
+        QTest::newRow("and a spurious band first") << 3;
+    }
+    void theSearchPlacesTheArteryUnderARejectedVein() {
+        QFETCH(int, spuriousFrames);
+        constexpr double kVeinMm = 10.0;
+        constexpr double kArteryMm = 22.0;
+        Script s;
+        s.reachCcaSearch();
+        QCOMPARE(s.pressVesselAt(kVeinMm, true), State::CcaSearch);
+        const double searchS = s.t;
+        int shown = 0;
+        s.runUntil(State::IjvTest, 30.0, [&] {
+            const double sinceS = s.t - searchS;
+            if (sinceS < 1.0 || sinceS > 4.0) {
+                return s.image(true);
+            }
+            if (shown++ < spuriousFrames) {
+                ImageFeedback band = s.vesselFrame(27.0, false);
+                band.diameterMm = 13.0;
+                return band;
+            }
+            return s.vesselFrame(shown % 2 == 0 ? kVeinMm : kArteryMm, false);
+        });
+        QCOMPARE(s.seq.state(), State::IjvTest);
+        QVERIFY(s.seq.followDepthMm());
+        QVERIFY2(std::abs(*s.seq.followDepthMm() - kArteryMm) < 0.5,
                  qPrintable(QString::number(*s.seq.followDepthMm())));
     }
 

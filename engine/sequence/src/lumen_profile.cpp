@@ -33,10 +33,32 @@ int LumenProfile::bestScoreNear(double pos, double halfWidth) const noexcept {
     return best;
 }
 
+namespace {
+constexpr std::size_t kMinSamples = 5;
+constexpr double kMaxJump = 0.3;        // relative change between neighbouring samples within one vessel
+constexpr double kMaxDepthJump = 0.25;  // of the centre's depth, relative to the diameter
+}  // namespace
+
+bool LumenProfile::sameVessel(std::size_t a, std::size_t b) const noexcept {
+    const double wider = std::max(samples_[a].diameterMm, samples_[b].diameterMm);
+    return samples_[a].diameterMm > 0.0 && samples_[b].diameterMm > 0.0 &&
+           std::abs(samples_[a].diameterMm - samples_[b].diameterMm) <= kMaxJump * wider &&
+           std::abs(samples_[a].depthMm - samples_[b].depthMm) <= kMaxDepthJump * wider;
+}
+
+std::pair<std::size_t, std::size_t> LumenProfile::runThrough(std::size_t i) const noexcept {
+    std::size_t lo = i;
+    std::size_t hi = i;
+    while (lo > 0 && sameVessel(lo - 1, lo)) {
+        --lo;
+    }
+    while (hi + 1 < count_ && sameVessel(hi + 1, hi)) {
+        ++hi;
+    }
+    return {lo, hi};
+}
+
 std::optional<std::pair<std::size_t, std::size_t>> LumenProfile::run(double anchor) const {
-    constexpr std::size_t kMinSamples = 5;
-    constexpr double kMaxJump = 0.3;        // relative change between neighbouring samples within one vessel
-    constexpr double kMaxDepthJump = 0.25;  // of the centre's depth, relative to the diameter
     std::size_t best = count_;
     for (std::size_t i = 0; i < count_; ++i) {
         if (samples_[i].diameterMm > 0.0 &&
@@ -47,24 +69,29 @@ std::optional<std::pair<std::size_t, std::size_t>> LumenProfile::run(double anch
     if (best == count_) {
         return std::nullopt;
     }
-    const auto sameVessel = [&](std::size_t a, std::size_t b) {
-        const double wider = std::max(samples_[a].diameterMm, samples_[b].diameterMm);
-        return samples_[a].diameterMm > 0.0 && samples_[b].diameterMm > 0.0 &&
-               std::abs(samples_[a].diameterMm - samples_[b].diameterMm) <= kMaxJump * wider &&
-               std::abs(samples_[a].depthMm - samples_[b].depthMm) <= kMaxDepthJump * wider;
-    };
-    std::size_t lo = best;
-    std::size_t hi = best;
-    while (lo > 0 && sameVessel(lo - 1, lo)) {
-        --lo;
-    }
-    while (hi + 1 < count_ && sameVessel(hi + 1, hi)) {
-        ++hi;
-    }
+    const auto [lo, hi] = runThrough(best);
     if (hi - lo + 1 < kMinSamples) {
         return std::nullopt;
     }
     return std::pair{lo, hi};
+}
+
+std::optional<double> LumenProfile::longestRun() const {
+    std::optional<std::pair<std::size_t, std::size_t>> longest;
+    for (std::size_t i = 0; i < count_; ++i) {
+        if (samples_[i].diameterMm > 0.0) {
+            const auto r = runThrough(i);
+            if (r.second - r.first + 1 >= kMinSamples &&
+                (!longest || r.second - r.first > longest->second - longest->first)) {
+                longest = r;
+            }
+            i = r.second;
+        }
+    }
+    if (!longest) {
+        return std::nullopt;
+    }
+    return samples_[(longest->first + longest->second) / 2].pos;
 }
 
 std::optional<LumenProfile::Extent> LumenProfile::extent(double anchor) const {
@@ -75,7 +102,10 @@ std::optional<LumenProfile::Extent> LumenProfile::extent(double anchor) const {
     const auto [lo, hi] = *found;
     Extent e{.from = samples_[lo].pos, .to = samples_[hi].pos};
     for (std::size_t i = lo; i <= hi; ++i) {
-        e.widestMm = std::max(e.widestMm, samples_[i].diameterMm);
+        if (samples_[i].diameterMm > e.widestMm) {
+            e.widestMm = samples_[i].diameterMm;
+            e.depthMm = samples_[i].depthMm;
+        }
     }
     return e;
 }

@@ -255,11 +255,10 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
         if (moveToward(pathPose(pathS_), 2.0 * params_.scanSpeedMmS, kTurnRadS) && pathS_ == peakAt_) {
             diameterCount_ = 0;
             framesSeen_ = 0;
-            // The IJV test judges this vessel, and the analysis follows it from here.
-            if (newest_ && newest_->vessel && in.tS - newest_->frameS <= params_.maxResultAgeS) {
-                followDepthMm_ = newest_->depthMm;
-                testedDepthMm_ = newest_->depthMm;
-            }
+            // The IJV test judges the vessel crossed, and the analysis follows it from here: at the depth
+            // the crossing saw it, not the newest frame's, which may show a vein stacked over it.
+            followDepthMm_ = crossDepthMm_;
+            testedDepthMm_ = crossDepthMm_;
             enter(State::IjvTest, in.tS,
                   "clear longitudinal section, diameter %.1f mm at its widest, %.1f mm along the path",
                   crossDiameterMm_, pathS_ * path_.mmPerUnit(pathS_));
@@ -287,21 +286,31 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
     }
     if (phase_ == Phase::Across) {
         if (image_ && image_->frameS >= phaseS_) {
-            profile_.add(sampleAt(pathS_, *image_, 0));
-            lostFrames_ = image_->vessel ? 0 : lostFrames_ + 1;
-            if (image_->vessel && image_->chordCurvature) {
+            // A rejected vein over or beside the vessel, shown instead of it on some frames, is no sample:
+            // as a gap or a jump it would cut the vessel's run into pieces too short to place it.
+            const bool vein = image_->vessel && excluded(pathS_, image_->depthMm);
+            if (!vein) {
+                profile_.add(sampleAt(pathS_, *image_, 0));
+            }
+            lostFrames_ = image_->vessel && !vein ? 0 : lostFrames_ + 1;
+            if (image_->vessel && !vein && image_->chordCurvature) {
                 heldCurvature_[heldCurvatureWrites_++ % heldCurvature_.size()] = *image_->chordCurvature;
             }
         }
         const double crossedMm = std::abs(pathS_ - crossFromS_) * path_.mmPerUnit(pathS_);
         if (lostFrames_ >= kCrossLostFrames || crossedMm >= kMaxCrossMm || pathS_ == endS) {
-            const auto peak = profile_.peak(crossFromS_);
-            const auto extent = profile_.extent(crossFromS_);
+            // The vessel where the section first showed; where that was only a few frames of a spurious
+            // band (a leaked contour, a sliver at another depth), the one seen longest on the way across.
+            const double anchor =
+                profile_.extent(crossFromS_) ? crossFromS_ : profile_.longestRun().value_or(crossFromS_);
+            const auto peak = profile_.peak(anchor);
+            const auto extent = profile_.extent(anchor);
             if (peak && extent) {
                 peakAt_ = *peak;
                 crossLoS_ = extent->from;
                 crossHiS_ = extent->to;
                 crossDiameterMm_ = extent->widestMm;
+                crossDepthMm_ = extent->depthMm;
                 setPhase(Phase::Return);
                 return;
             }
@@ -346,12 +355,6 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
         case Phase::Measure:
             if (image_) {
                 ++framesSeen_;
-                // The search's last frame may have missed the vessel (a frame without it as the probe
-                // arrived): the first vessel measured here is the one judged, and followed from here on.
-                if (!followDepthMm_ && image_->vessel) {
-                    followDepthMm_ = image_->depthMm;
-                    testedDepthMm_ = image_->depthMm;
-                }
                 if (isFollowed(*image_)) {
                     diameters_[static_cast<std::size_t>(diameterCount_++)] = image_->diameterMm;
                 }

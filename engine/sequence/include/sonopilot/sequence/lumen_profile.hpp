@@ -44,9 +44,13 @@ public:
         double from = 0.0;  ///< the first and last position of the vessel's run of samples
         double to = 0.0;
         double widestMm = 0.0;  ///< its largest diameter
+        double depthMm = 0.0;   ///< the lumen centre's depth there
     };
     /// The run of the vessel seen nearest `anchor` (as `peak` takes it).
     [[nodiscard]] std::optional<Extent> extent(double anchor) const;
+    /// A position in the longest run of one vessel, an anchor for `peak` and `extent`; empty where no run
+    /// has enough samples.
+    [[nodiscard]] std::optional<double> longestRun() const;
     struct ScorePeak {
         double pos = 0.0;      ///< where the intima score, averaged over a window, is highest
         double mean = 0.0;     ///< that average
@@ -63,6 +67,10 @@ public:
 private:
     /// The first and last sample of the run of the vessel seen nearest `anchor`.
     [[nodiscard]] std::optional<std::pair<std::size_t, std::size_t>> run(double anchor) const;
+    /// Neighbouring samples a and b show the same vessel: no gap, and no jump in diameter or depth.
+    [[nodiscard]] bool sameVessel(std::size_t a, std::size_t b) const noexcept;
+    /// The first and last sample of the run through sample i.
+    [[nodiscard]] std::pair<std::size_t, std::size_t> runThrough(std::size_t i) const noexcept;
 
     std::array<Sample, kCapacity> samples_{};
     std::size_t count_ = 0;

@@ -200,6 +200,7 @@ private:
     double crossLoS_ = 0.0;    ///< and the span of path over which it was seen
     double crossHiS_ = 0.0;
     double crossDiameterMm_ = 0.0;
+    double crossDepthMm_ = 0.0;  ///< its lumen's depth at the widest
     std::optional<double> followDepthMm_;
     std::optional<double> avoidDepthMm_;
     double testedDepthMm_ = 0.0;  ///< of the vessel the IJV test judges
