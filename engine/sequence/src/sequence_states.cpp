@@ -258,7 +258,6 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
             // The IJV test judges the vessel crossed, and the analysis follows it from here: at the depth
             // the crossing saw it, not the newest frame's, which may show a vein stacked over it.
             followDepthMm_ = crossDepthMm_;
-            testedDepthMm_ = crossDepthMm_;
             enter(State::IjvTest, in.tS,
                   "clear longitudinal section, diameter %.1f mm at its widest, %.1f mm along the path",
                   crossDiameterMm_, pathS_ * path_.mmPerUnit(pathS_));
@@ -289,11 +288,12 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
             // A rejected vein over or beside the vessel, shown instead of it on some frames, is no sample:
             // as a gap or a jump it would cut the vessel's run into pieces too short to place it.
             const bool vein = image_->vessel && excluded(pathS_, image_->depthMm);
+            const bool seen = image_->vessel && !vein;
             if (!vein) {
                 profile_.add(sampleAt(pathS_, *image_, 0));
             }
-            lostFrames_ = image_->vessel && !vein ? 0 : lostFrames_ + 1;
-            if (image_->vessel && !vein && image_->chordCurvature) {
+            lostFrames_ = seen ? 0 : lostFrames_ + 1;
+            if (seen && image_->chordCurvature) {
                 heldCurvature_[heldCurvatureWrites_++ % heldCurvature_.size()] = *image_->chordCurvature;
             }
         }
@@ -433,14 +433,14 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                         exclusions_[static_cast<std::size_t>(exclusionCount_++)] = {
                             .from = std::min(crossLoS_, crossHiS_),
                             .to = std::max(crossLoS_, crossHiS_),
-                            .depthMm = followDepthMm_.value_or(testedDepthMm_)};
+                            .depthMm = followDepthMm_.value_or(crossDepthMm_)};
                     }
                     if (ijvSinceCca_ >= params_.maxIjvAttempts) {
                         retractFor(in.tS, "%d compressible vessels (IJV) and no CCA", ijvSinceCca_);
                         return;
                     }
                     ++scanEpoch_;
-                    avoidDepthMm_ = followDepthMm_.value_or(testedDepthMm_);
+                    avoidDepthMm_ = followDepthMm_.value_or(crossDepthMm_);
                     followDepthMm_.reset();
                     enter(
                         State::CcaSearch, in.tS,

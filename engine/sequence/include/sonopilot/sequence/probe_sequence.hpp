@@ -200,10 +200,9 @@ private:
     double crossLoS_ = 0.0;    ///< and the span of path over which it was seen
     double crossHiS_ = 0.0;
     double crossDiameterMm_ = 0.0;
-    double crossDepthMm_ = 0.0;  ///< its lumen's depth at the widest
+    double crossDepthMm_ = 0.0;  ///< its lumen's depth at the widest: where the IJV test starts following it
     std::optional<double> followDepthMm_;
     std::optional<double> avoidDepthMm_;
-    double testedDepthMm_ = 0.0;  ///< of the vessel the IJV test judges
     // IJV test
     std::array<double, 24> diameters_{};
     int diameterCount_ = 0;
