@@ -1,7 +1,8 @@
 // The autonomous sequence in closed loop on the virtual patient, headless: a subject scanned from Start to a
 // held intima image within the limits; the safe reaction, and its log line, to each fault injected mid-scan;
-// a head turn during the hold, recovered; a Start pose out of reach, moved; and the 30-subject default
-// cohort, held at 95% or better, every run of which stays inside the safety limits.
+// a head turn during the hold, recovered; a Start pose out of reach, moved; the judge's view of the held
+// image; and the 30-subject default cohort, held at 95% or better, every run of which stays inside the safety
+// limits.
 
 #include <QtTest>
 #include <mutex>
@@ -237,6 +238,36 @@ private slots:
     // (6 before the auto gain, 12 before the judge took the pressed tissue's depth, 13 before the IJV test
     // lifted to a light touch, 15 before the last intima pass aligned again where it saw no intima), with
     // room for two, so that a change that loses ground there fails.
+    // The judge's view of the held image: frames as letters, C a vessel that is the CCA, V one that is not,
+    // - none. Which vessel was held is the newest vessel frame's, and the held score the median of the
+    // newest five of those.
+    void theHeldVesselIsTheNewestOneShown_data() {
+        QTest::addColumn<QString>("frames");
+        QTest::addColumn<bool>("heldCca");
+        QTest::addColumn<int>("score");
+        QTest::newRow("nothing shown") << "---" << false << 0;
+        QTest::newRow("the CCA, then a frame without it") << "CCC-" << true << 2;
+        QTest::newRow("the CCA, then the vein") << "CCCV" << false << 3;
+        QTest::newRow("the vein, then the CCA past gaps") << "VV-C--" << true << 2;
+        QTest::newRow("only the newest five score") << "CCCCCCC-" << true << 5;
+    }
+    void theHeldVesselIsTheNewestOneShown() {
+        QFETCH(QString, frames);
+        QFETCH(bool, heldCca);
+        QFETCH(int, score);
+        runtime::HeldImage held;
+        int vessels = 0;
+        for (const QChar c : frames) {
+            sequence::ImageFeedback f;
+            f.ok = true;
+            f.vessel = c != '-';
+            f.intimaScore = f.vessel ? ++vessels : 0;  // 1, 2, 3... in order: the median shows which count
+            held.score(f, c == 'C');
+        }
+        QCOMPARE(held.heldCca(), heldCca);
+        QCOMPARE(held.heldScore(), score);
+    }
+
     void cohortsAreHeldWithinTheLimits_data() {
         QTest::addColumn<bool>("hard");
         QTest::addColumn<int>("minSuccess");

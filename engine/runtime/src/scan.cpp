@@ -25,8 +25,7 @@ namespace {
 
 constexpr log::Category kLog{"scan"};
 
-constexpr double kEnableWithinS = 2.0;   // the drives must be following by then
-constexpr std::size_t kScoreFrames = 5;  // the held score is the median of the last frames
+constexpr double kEnableWithinS = 2.0;  // the drives must be following by then
 
 std::unique_ptr<devices::RobotDrives> simulatedDrives(const config::Config& config,
                                                       const devices::JointArray& at) {
@@ -46,27 +45,6 @@ std::unique_ptr<devices::RobotDrives> simulatedDrives(const config::Config& conf
                       "canopen-sim or sim: the virtual patient needs simulated drives",
                       "effective configuration");
 }
-
-// Everything a run measures while it goes.
-struct Tally {
-    std::deque<int> scores;  // of the newest frames showing the vessel
-    void score(const sequence::ImageFeedback& f) {
-        if (f.ok && f.vessel) {
-            scores.push_back(f.intimaScore);
-            if (scores.size() > kScoreFrames) {
-                scores.pop_front();
-            }
-        }
-    }
-    [[nodiscard]] int heldScore() const {
-        if (scores.empty()) {
-            return 0;
-        }
-        std::vector<int> v(scores.begin(), scores.end());
-        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-        return v[v.size() / 2];
-    }
-};
 
 class Recorder {
 public:
@@ -165,7 +143,7 @@ bool finished(sequence::State state) {
     return state == sequence::State::Stopped || state == sequence::State::Faulted;
 }
 
-void judge(ScanReport& r, ScanRig& rig, const sim::Subject& subject, const Tally& tally, double startS,
+void judge(ScanReport& r, ScanRig& rig, const sim::Subject& subject, const HeldImage& held, double startS,
            double endS, double budgetS) {
     const auto& seq = rig.pilot().sequence();
     r.outcome = sequence::stateName(seq.state());
@@ -186,15 +164,17 @@ void judge(ScanReport& r, ScanRig& rig, const sim::Subject& subject, const Tally
     r.corruptFrames = rig.analysis().corruptFrames();
     r.latency = rig.pilot().latency();
     r.planeOffsetMm = rig.source().lastFrame().planeOffsetMm;
-    r.intimaScore = tally.heldScore();
+    r.intimaScore = held.heldScore();
     r.gainDb = rig.source().imaging().gainDb;
     r.tgcDbPerCm = rig.source().imaging().tgcDbPerCm;
     r.bestAchievable = bestAchievableIntima(subject, rig.source().imaging());
     // The held vessel is the CCA when the image plane passes through the artery's axis and the vessel the
     // analysis holds lies at the artery's depth in the image (the renderer's, with the tissue above it
     // squashed by the press: the undeformed depth below the pressed face put a held artery several mm off).
-    const auto& newest = rig.pilot().newestImage();
-    r.heldCca = newest && newest->vessel && rig.source().lastFrame().showsCcaAt(newest->depthMm);
+    // It is judged on the newest frame that shows a vessel, as the score is: the hold itself rides out a few
+    // frames without one, and the very last frame missing it (s0021 of the seed-7 default cohort: walls not
+    // parallel on one frame, the plane 0.08 mm from the axis) said nothing about which vessel was held.
+    r.heldCca = held.heldCca();
 
     if (seq.state() != sequence::State::Holding) {
         r.failures.push_back("not holding: " + r.outcome + " (" + r.reason + ")");
@@ -230,7 +210,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
     const double budgetS = rig.pilot().sequence().params().timeBudgetS;
     ScanReport report;
     report.subject = subject.id;
-    Tally tally;
+    HeldImage held;
 
     double deadline = periodS;
     const auto step = [&] {
@@ -251,6 +231,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
         double planeOffsetMm;
         double planeAngleRad;
         double indentationMm;
+        bool showsCca;
     };
     std::deque<Pending> pending;
     const double frameS = 1.0 / options.fps;
@@ -269,12 +250,13 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
                                                              t + options.analysisLatencyS, rig.pilot().cue());
                 const sim::RenderedFrame& truth = rig.source().lastFrame();
                 pending.push_back({t + options.analysisLatencyS, feedback, truth.planeOffsetMm,
-                                   truth.planeAngleRad, truth.indentationMm});
+                                   truth.planeAngleRad, truth.indentationMm,
+                                   feedback.vessel && truth.showsCcaAt(feedback.depthMm)});
             }
         }
         while (!pending.empty() && pending.front().atS <= t + 1e-9) {
             rig.pilot().results().publish(pending.front().feedback);
-            tally.score(pending.front().feedback);
+            held.score(pending.front().feedback, pending.front().showsCca);
             record.frame(pending.front().feedback, pending.front().planeOffsetMm,
                          pending.front().planeAngleRad, pending.front().indentationMm);
             pending.pop_front();
@@ -302,7 +284,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
             holdingSinceS = -1.0;
         }
     }
-    judge(report, rig, subject, tally, startS, clock.t, budgetS);
+    judge(report, rig, subject, held, startS, clock.t, budgetS);
     report.wallTimeS = std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
     return report;
 }
@@ -317,7 +299,7 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
     ScanRig rig(subject, config, options, clock, true);
     ScanReport report;
     report.subject = subject.id;
-    Tally tally;
+    HeldImage held;
     const double budgetS = rig.pilot().sequence().params().timeBudgetS;
     const double startS = clock.nowS();
     rig.drives().enable(startS);                  // before the control thread owns the drives
@@ -333,7 +315,8 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
                     rig.analysis().process(*frame, rig.source(), clock.nowS(), rig.pilot().cue());
                 // Thread-bridging: the analysis worker publishes, the control thread takes the newest.
                 rig.pilot().results().publish(feedback);
-                tally.score(feedback);
+                held.score(feedback,
+                           feedback.vessel && rig.source().lastFrame().showsCcaAt(feedback.depthMm));
             }
             if (options.stopAfterS >= 0.0 && !stopPressed && clock.nowS() - startS >= options.stopAfterS) {
                 stopPressed = true;  // this thread is now the only one commanding
@@ -362,12 +345,31 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
     acquisition.request_stop();
     acquisition.join();
     rig.loop().stop();
-    judge(report, rig, subject, tally, startS, clock.nowS(), budgetS);
+    judge(report, rig, subject, held, startS, clock.nowS(), budgetS);
     report.wallTimeS = std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
     return report;
 }
 
 }  // namespace
+
+void HeldImage::score(const sequence::ImageFeedback& f, bool showsCca) {
+    if (f.ok && f.vessel) {
+        heldCca_ = showsCca;
+        scores_.push_back(f.intimaScore);
+        if (scores_.size() > kFrames) {
+            scores_.pop_front();
+        }
+    }
+}
+
+int HeldImage::heldScore() const {
+    if (scores_.empty()) {
+        return 0;
+    }
+    std::vector<int> v(scores_.begin(), scores_.end());
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+}
 
 ScanRig::ScanRig(const sim::Subject& subject, const config::Config& config, const ScanOptions& options,
                  Clock& clock, bool realtime) {

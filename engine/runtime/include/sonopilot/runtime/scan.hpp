@@ -11,6 +11,7 @@
 // The runner ends a run once the sequence has held for `holdConfirmS` after the subject's last motion event,
 // or stopped, or faulted, or at the time limit.
 
+#include <deque>
 #include <functional>
 #include <memory>
 #include <string>
@@ -24,6 +25,7 @@
 #include "sonopilot/runtime/analysis_stage.hpp"
 #include "sonopilot/runtime/control_loop.hpp"
 #include "sonopilot/runtime/sequence_pilot.hpp"
+#include "sonopilot/sequence/feedback.hpp"
 #include "sonopilot/sim/ultrasound_source.hpp"
 #include "sonopilot/sim/virtual_patient.hpp"
 
@@ -46,6 +48,23 @@ struct ScanOptions {
     /// Headless only: called after every control cycle, for fault injection and operator presses in tests.
     /// (Real time, `recordDir` is not written either: the record reads the control thread's state.)
     std::function<void(ScanRig&, double tS)> onCycle;
+};
+
+/// What the judge reads of the held image, frame by frame: the held intima score (the median of the newest
+/// frames showing a vessel) and whether the newest frame showing a vessel showed the CCA. A frame without a
+/// vessel changes neither: the hold rides out a few such frames, and the last frame of a run missing the
+/// vessel (one frame's walls judged not parallel) says nothing of which vessel was held.
+class HeldImage {
+public:
+    /// `showsCca`: that frame's ground truth, sim::RenderedFrame::showsCcaAt the vessel's depth.
+    void score(const sequence::ImageFeedback& f, bool showsCca);
+    [[nodiscard]] int heldScore() const;
+    [[nodiscard]] bool heldCca() const noexcept { return heldCca_; }
+
+private:
+    static constexpr std::size_t kFrames = 5;
+    std::deque<int> scores_;
+    bool heldCca_ = false;
 };
 
 struct ScanReport {
