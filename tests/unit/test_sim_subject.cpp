@@ -7,6 +7,7 @@
 #include <set>
 
 #include "sonopilot/core/errors.hpp"
+#include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/cohort.hpp"
 
 using namespace sonopilot;
@@ -149,6 +150,12 @@ private slots:
             // Every drawn subject is a valid subject file.
             const Subject again = subjectFromJson(toJson(s), "drawn");
             QCOMPARE(toJson(again), toJson(s));
+            // The beam over the artery passes lateral of the trachea's air: the air column's quadric stays
+            // above 1 all along it (its minimum over the line, c - b^2 / 4a).
+            const Eigen::Isometry3d probe = probeOverCca(s, 0.0, 0.0).patientFromProbe;
+            const auto line =
+                anatomyAt(s, 0.0, 0.0).trachea.alongLine(probe.translation(), probe.linear().col(2));
+            QVERIFY2(line.a > 0.0 && line.c - line.b * line.b / (4.0 * line.a) > 1.0, s.id.c_str());
             if (!hard) {  // the documented default ranges
                 QVERIFY(s.ccaDiameterMm >= 5.0 && s.ccaDiameterMm <= 9.0);
                 QVERIFY(s.ccaDepthMm >= 10.0 && s.ccaDepthMm <= 30.0);

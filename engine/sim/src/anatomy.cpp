@@ -103,6 +103,16 @@ Eigen::Isometry3d neckMotionAt(const Subject& s, double tS) {
     return neckMotion(s, Eigen::Vector3d(0.0, 0.0, -s.neckRadiusMm), tS);
 }
 
+double tracheaCentreDepthMm(const Subject& s) {
+    return s.skinMm + s.fatMm + 14.0;
+}
+
+double minCcaLateralMm(const Subject& s, double clearanceMm) {
+    const double r = s.neckRadiusMm;
+    const double fromAxis = r - tracheaCentreDepthMm(s);  // the trachea's centre from the neck's axis
+    return fromAxis > 0.0 ? (kTracheaAirRadiusMm + clearanceMm) * r / fromAxis : r;
+}
+
 ProbePose probeOverCca(const Subject& s, double lateralOffsetMm, double heightMm) {
     const double r = s.neckRadiusMm;
     const double x = s.ccaLateralMm + lateralOffsetMm;
@@ -150,8 +160,8 @@ Anatomy anatomyAt(const Subject& s, double tS, double indentationMm) {
     // artery.
     Quadric thyroid = ellipsoid(Eigen::Vector3d(xc - 0.5 * diameter - 9.0, 0.0, ccaCentre.z() + 3.0),
                                 Eigen::Vector3d(7.0, 22.0, 8.0));
-    Quadric trachea = tube(Eigen::Vector3d(0.0, 0.0, -(s.skinMm + s.fatMm + 14.0)), Eigen::Vector3d::UnitY(),
-                           Eigen::Vector3d::UnitX(), 9.0, 9.0);
+    Quadric trachea = tube(Eigen::Vector3d(0.0, 0.0, -tracheaCentreDepthMm(s)), Eigen::Vector3d::UnitY(),
+                           Eigen::Vector3d::UnitX(), kTracheaAirRadiusMm, kTracheaAirRadiusMm);
     a.boneDepthMm = std::max(s.ccaDepthMm + 0.5 * diameter + 9.0, 30.0);
 
     const Eigen::Isometry3d m = neckMotion(s, pivot, tS);

@@ -4,8 +4,12 @@
 #include <cstdio>
 #include <random>
 
+#include "sonopilot/sim/anatomy.hpp"
+
 namespace sonopilot::sim {
 namespace {
+
+constexpr double kTracheaClearanceMm = 0.5;  // the beam over the artery passes the tracheal air by this
 
 class Draw {
 public:
@@ -96,6 +100,11 @@ Subject drawSubject(int index, std::uint64_t cohortSeed, bool hard) {
                                        .rotationDeg = {0.0, 0.0, 0.0}});
         }
     }
+    // The artery lateral of the trachea: where the draws put a deep artery in a small neck close to the
+    // midline, it moves out until the beam over it clears the tracheal air (before,
+    // 18 of the seed-1 hard 120 and 2 of its default 100 had the air column under the artery, or the artery
+    // in it). No draw is taken, so every other subject stays as it was.
+    s.ccaLateralMm = std::max(s.ccaLateralMm, minCcaLateralMm(s, kTracheaClearanceMm));
     return s;
 }
 

@@ -68,6 +68,18 @@ struct Anatomy {
 /// from the artery (positive away from the midline), `heightMm` above the skin (negative: pressed in).
 [[nodiscard]] ProbePose probeOverCca(const Subject& s, double lateralOffsetMm, double heightMm);
 
+/// The trachea: an air-filled tube along the neck at the midline, inside a cartilage wall
+/// (Anatomy::tracheaWallMm). Its centre lies tracheaCentreDepthMm below the skin at the midline.
+inline constexpr double kTracheaAirRadiusMm = 9.0;
+[[nodiscard]] double tracheaCentreDepthMm(const Subject& s);
+
+/// The least `cca_lateral_mm` for which the beam normal to the skin over the artery passes `clearanceMm`
+/// lateral of the trachea's air column. The beam points at the neck's axis, so it passes the trachea's
+/// centre at (r - t) lateral / r (r the neck's radius, t the trachea's depth): in a small neck a deep artery
+/// drawn close to the midline would lie over the air, or in it, which no neck has (the thyroid lobe lies
+/// between them).
+[[nodiscard]] double minCcaLateralMm(const Subject& s, double clearanceMm);
+
 /// Depth of a point below the neck's (undeformed) skin: negative outside.
 [[nodiscard]] double skinDepthMm(const Anatomy& a, const Eigen::Vector3d& p);
 
