@@ -231,13 +231,6 @@ private slots:
         QVERIFY2(r.latency.quantile(0.5) < 50.0, qPrintable(QString::number(r.latency.quantile(0.5))));
     }
 
-    // The cohort tests, headless, in the default configuration (the CANopen drive simulator): every
-    // run inside the safety limits (no command the limiter had to reject, the contact force under its limit),
-    // and a success rate. The default cohort must reach the 95%. The hard cohort's row is not the
-    // issue's 85%, which is not reached (docs/sequence.md, "Where it stands"): it guards the 17 of 30 reached
-    // (6 before the auto gain, 12 before the judge took the pressed tissue's depth, 13 before the IJV test
-    // lifted to a light touch, 15 before the last intima pass aligned again where it saw no intima), with
-    // room for two, so that a change that loses ground there fails.
     // The judge's view of the held image: frames as letters, C a vessel that is the CCA, V one that is not,
     // - none. Which vessel was held is the newest vessel frame's, and the held score the median of the
     // newest five of those.
@@ -268,6 +261,14 @@ private slots:
         QCOMPARE(held.heldScore(), score);
     }
 
+    // The cohort tests, headless, in the default configuration (the CANopen drive simulator): every
+    // run inside the safety limits (no command the limiter had to reject, the contact force under its limit),
+    // and a success rate. The default cohort must reach the 95%. The hard cohort's row is not the
+    // issue's 85%, which is not reached (docs/sequence.md, "Where it stands"): it guards the 17 of 30 reached
+    // (6 before the auto gain, 12 before the judge took the pressed tissue's depth, 13 before the IJV test
+    // lifted to a light touch, 15 before the last intima pass aligned again where it saw no intima, 18
+    // before the lumen profile's dip cut went from 20% to 10%), with room for two, so that a change that
+    // loses ground there fails.
     void cohortsAreHeldWithinTheLimits_data() {
         QTest::addColumn<bool>("hard");
         QTest::addColumn<int>("minSuccess");

@@ -164,15 +164,22 @@ private slots:
         QTest::addColumn<double>("axisMm");
         QTest::addColumn<double>("noiseMm");
         QTest::addColumn<double>("tolerance");
-        QTest::newRow("centred, clean") << 0.0 << 0.0 << 0.02;
-        QTest::newRow("left, clean") << -0.7 << 0.0 << 0.02;
-        QTest::newRow("right, noisy") << 1.1 << 0.3 << 0.2;
-        QTest::newRow("left, noisy") << -0.4 << 0.3 << 0.2;
+        QTest::addColumn<double>("mediaMm");
+        QTest::newRow("centred, clean") << 0.0 << 0.0 << 0.02 << 0.0;
+        QTest::newRow("left, clean") << -0.7 << 0.0 << 0.02 << 0.0;
+        QTest::newRow("right, noisy") << 1.1 << 0.3 << 0.2 << 0.0;
+        QTest::newRow("left, noisy") << -0.4 << 0.3 << 0.2 << 0.0;
+        // Off the axis the dark media adds to the lumen; on it (within 0.4 mm) the specular intima ends it,
+        // so the chord dips there: by 23% of its square with 0.45 mm of media, by 15% with 0.3. Left in the
+        // fit, the dip pulls its top 0.05 mm off the axis here (a cut at 20% below the first fit kept both).
+        QTest::newRow("a deep dip on the axis") << 0.3 << 0.0 << 0.03 << 0.45;
+        QTest::newRow("a shallow dip on the axis") << 0.8 << 0.0 << 0.03 << 0.3;
     }
     void lumenProfileFindsTheAxis() {
         QFETCH(double, axisMm);
         QFETCH(double, noiseMm);
         QFETCH(double, tolerance);
+        QFETCH(double, mediaMm);
         constexpr double kRadius = 3.2;
         LumenProfile profile;
         std::uint64_t state = 12345;
@@ -181,7 +188,8 @@ private slots:
             const double u = static_cast<double>(state >> 11U) / 9007199254740992.0 - 0.5;  // [-0.5, 0.5)
             const double y = p - axisMm;
             profile.add({.pos = p,
-                         .diameterMm = 2.0 * std::sqrt(kRadius * kRadius - y * y) + 2.0 * noiseMm * u,
+                         .diameterMm = 2.0 * std::sqrt(kRadius * kRadius - y * y) + 2.0 * noiseMm * u +
+                                       (std::abs(y) > 0.4 ? 2.0 * mediaMm : 0.0),
                          .depthMm = 14.0,
                          .score = 400});
         }

@@ -8,7 +8,11 @@
 
 namespace sonopilot::sequence {
 namespace {
-constexpr double kDipFraction = 0.2;  // of the fitted squared chord: a sample this far below it is left out
+// Of the fitted squared chord: a sample this far below it is left out. At 20% the default cohort held 5 of
+// 100 (seed 1) 0.5-1.1 mm off the axis, where the dip (the media's share, some 15% of the square) stayed in
+// the fit: with 10%, default 100: 93 -> 98 (seed 7: 95 -> 98), none lost; hard 120: 56 -> 53 (5 gained, 8
+// lost, most held 0.5-0.9 mm off under breathing, whose chords a tighter cut also drops).
+constexpr double kDipFraction = 0.1;
 // The measured chord curvature over the ideal -4 sin^2 t: the contour's smoothing and the columns left out
 // at the image's edges flatten it (about 0.75 on the virtual patient, over 2-15 degrees).
 constexpr double kCurvatureGain = 0.75;
