@@ -251,7 +251,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
                 const sim::RenderedFrame& truth = rig.source().lastFrame();
                 pending.push_back({t + options.analysisLatencyS, feedback, truth.planeOffsetMm,
                                    truth.planeAngleRad, truth.indentationMm,
-                                   feedback.vessel && truth.showsCcaAt(feedback.depthMm)});
+                                   truth.showsCcaAt(feedback.depthMm)});
             }
         }
         while (!pending.empty() && pending.front().atS <= t + 1e-9) {
@@ -315,8 +315,7 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
                     rig.analysis().process(*frame, rig.source(), clock.nowS(), rig.pilot().cue());
                 // Thread-bridging: the analysis worker publishes, the control thread takes the newest.
                 rig.pilot().results().publish(feedback);
-                held.score(feedback,
-                           feedback.vessel && rig.source().lastFrame().showsCcaAt(feedback.depthMm));
+                held.score(feedback, rig.source().lastFrame().showsCcaAt(feedback.depthMm));
             }
             if (options.stopAfterS >= 0.0 && !stopPressed && clock.nowS() - startS >= options.stopAfterS) {
                 stopPressed = true;  // this thread is now the only one commanding

@@ -101,9 +101,9 @@ Subject drawSubject(int index, std::uint64_t cohortSeed, bool hard) {
         }
     }
     // The artery lateral of the trachea: where the draws put a deep artery in a small neck close to the
-    // midline, it moves out until the beam over it clears the tracheal air (before,
-    // 18 of the seed-1 hard 120 and 2 of its default 100 had the air column under the artery, or the artery
-    // in it). No draw is taken, so every other subject stays as it was.
+    // midline, it moves out until the beam over it clears the tracheal air (before, 18 of the seed-1 hard
+    // 120 and 2 of its default 100 had the air column under the artery, or the artery in it). No draw is
+    // taken, so every other subject stays as it was.
     s.ccaLateralMm = std::max(s.ccaLateralMm, minCcaLateralMm(s, kTracheaClearanceMm));
     return s;
 }

@@ -56,7 +56,8 @@ struct ScanOptions {
 /// vessel (one frame's walls judged not parallel) says nothing of which vessel was held.
 class HeldImage {
 public:
-    /// `showsCca`: that frame's ground truth, sim::RenderedFrame::showsCcaAt the vessel's depth.
+    /// `showsCca`: that frame's ground truth, sim::RenderedFrame::showsCcaAt the vessel's depth (read only
+    /// where the frame shows a vessel).
     void score(const sequence::ImageFeedback& f, bool showsCca);
     [[nodiscard]] int heldScore() const;
     [[nodiscard]] bool heldCca() const noexcept { return heldCca_; }
