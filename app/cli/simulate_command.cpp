@@ -54,6 +54,10 @@ public:
              tr("frame, sweep: the scanner's gain and TGC over the subject's preset, as the auto "
                 "gain sets them (a scan's gain_db and tgc_db_per_cm): dB,dB/cm."),
              tr("gain,tgc"), QStringLiteral("0,0")});
+        parser.addOption({"frequency",
+                          tr("frame, sweep: the transmit frequency in MHz, within the probe's band (a "
+                             "scan's frequency_mhz; default: the preset's)."),
+                          tr("MHz")});
         parser.addOption(
             {"frames", tr("rgbd: frames to write at 30 frames/s (1-10000)."), tr("n"), QStringLiteral("30")});
         parser.addOption({"posture", tr("rgbd: lying (a ceiling camera) or sitting (a tripod camera)."),
@@ -127,7 +131,7 @@ private:
         return t;
     }
 
-    // The renderer, with --receive's gain and TGC over the preset.
+    // The renderer, with --receive's gain and TGC over the preset, at --frequency.
     static sim::BModeRenderer receiving(const QCommandLineParser& parser) {
         const std::string text = parser.value("receive").toStdString();
         const auto values = parseNumbers<2>(text);
@@ -137,6 +141,18 @@ private:
         }
         sim::BModeRenderer renderer;
         renderer.setReceiveGain((*values)[0], (*values)[1]);
+        if (parser.isSet("frequency")) {
+            bool ok = false;
+            const double f = parser.value("frequency").toDouble(&ok);
+            const sim::ProbeSpec& p = renderer.spec();
+            if (!ok || !(f >= p.minFrequencyMhz && f <= p.frequencyMhz)) {
+                throw UsageError("--frequency: '" + parser.value("frequency").toStdString() +
+                                 "' is not a frequency in the probe's band (" +
+                                 std::to_string(p.minFrequencyMhz) + " to " + std::to_string(p.frequencyMhz) +
+                                 " MHz)");
+            }
+            renderer.setFrequency(f);
+        }
         return renderer;
     }
 

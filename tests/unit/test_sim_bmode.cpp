@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "sonopilot/core/errors.hpp"
 #include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/bmode.hpp"
 #include "sonopilot/sim/cohort.hpp"
@@ -26,6 +27,40 @@ double bandMean(const RenderedFrame& f, int y0, int y1) {
     return cv::mean(f.envelope(f.imageArea).rowRange(std::max(0, y0), std::min(f.envelope.rows, y1)))[0];
 }
 
+// Speckle in a patch of homogeneous tissue: the envelope's SNR per row (Rayleigh: 1.91), and its grain, the
+// lateral lag where each row's autocorrelation falls to a half, both averaged over the rows.
+struct Speckle {
+    double snr = 0.0;
+    double halfLagPx = 0.0;
+};
+Speckle speckleIn(const cv::Mat& patch) {
+    Speckle out;
+    for (int r = 0; r < patch.rows; ++r) {
+        cv::Scalar mean;
+        cv::Scalar sd;
+        cv::meanStdDev(patch.row(r), mean, sd);
+        out.snr += mean[0] / sd[0];
+        cv::Mat centred;
+        cv::subtract(patch.row(r), mean, centred, cv::noArray(), CV_64F);
+        const auto at = [&](int lag) {
+            return centred.colRange(lag, centred.cols).dot(centred.colRange(0, centred.cols - lag));
+        };
+        double previous = at(0);
+        const double half = 0.5 * previous;
+        for (int lag = 1; lag < centred.cols / 2; ++lag) {
+            const double c = at(lag);
+            if (c < half) {
+                out.halfLagPx += lag - 1 + (previous - half) / (previous - c);
+                break;
+            }
+            previous = c;
+        }
+    }
+    out.snr /= patch.rows;
+    out.halfLagPx /= patch.rows;
+    return out;
+}
+
 }  // namespace
 
 class TestSimBmode : public QObject {
@@ -43,14 +78,7 @@ private slots:
         const cv::Mat patch = f.envelope(cv::Range(static_cast<int>(16.0 / dz), static_cast<int>(26.0 / dz)),
                                          cv::Range(area.x + 30, area.x + area.width - 30));
         // SNR per row (the TGC-corrected gain is constant along a row), then averaged.
-        double snr = 0.0;
-        for (int r = 0; r < patch.rows; ++r) {
-            cv::Scalar mean;
-            cv::Scalar sd;
-            cv::meanStdDev(patch.row(r), mean, sd);
-            snr += mean[0] / sd[0];
-        }
-        snr /= patch.rows;
+        const double snr = speckleIn(patch).snr;
         qInfo("envelope SNR in homogeneous tissue: %.3f (Rayleigh: 1.91)", snr);
         QVERIFY2(std::abs(snr - 1.91) < 0.191, qPrintable(QString::number(snr)));
     }
@@ -238,6 +266,64 @@ private slots:
         const auto& a = analyzer.analyze(f.grey, spacing());
         QVERIFY(a.partialContact.partial);
         QCOMPARE(static_cast<int>(a.partialContact.side), side);
+    }
+
+    // The transmit frequency (a scanner's penetration preset): attenuation in dB is proportional to it, so
+    // a lower one shows deep tissue brighter, less the tissue's weaker backscatter (amplitude as f^0.6); the
+    // speckle stays fully developed, its grain grows with the wavelength; at the preset nothing changes.
+    void aLowerFrequencyReachesDeeperAtACoarserGrain_data() {
+        QTest::addColumn<double>("frequencyMhz");
+        QTest::newRow("the preset, 13 MHz") << 13.0;
+        QTest::newRow("10.25 MHz") << 10.25;
+        QTest::newRow("7.5 MHz, the band's bottom") << 7.5;
+    }
+    void aLowerFrequencyReachesDeeperAtACoarserGrain() {
+        QFETCH(double, frequencyMhz);
+        Subject s;
+        s.speckle = 1.0;
+        s.attenuationDbCmMhz = 0.9;                    // 0.25 over the preset's TGC
+        const auto pose = probeOverCca(s, 25.0, 0.0);  // homogeneous deep tissue, as for the speckle check
+        BModeRenderer preset;
+        const RenderedFrame atPreset = preset.render(s, pose, 0.0);
+        const cv::Mat presetEnvelope = atPreset.envelope.clone();
+        BModeRenderer renderer;
+        renderer.setFrequency(frequencyMhz);
+        QCOMPARE(renderer.frequencyMhz(), frequencyMhz);
+        const cv::Mat envelope = renderer.render(s, pose, 0.0).envelope.clone();  // it draws again below
+        const cv::Rect area = atPreset.imageArea;
+        const double dz = renderer.spec().pixelMm();
+        const int y0 = static_cast<int>(16.0 / dz);
+        const int y1 = static_cast<int>(26.0 / dz);
+        const cv::Range cols(area.x + 30, area.x + area.width - 30);
+        // Brightness at 21 mm against the preset's: the round trip's excess attenuation saved, less the
+        // backscatter lost.
+        const double ratio = cv::mean(envelope(cv::Range(y0, y1), cols))[0] /
+                             cv::mean(presetEnvelope(cv::Range(y0, y1), cols))[0];
+        const double savedDb = (s.attenuationDbCmMhz - 0.65) * (13.0 - frequencyMhz) * 2.0 * 2.1;
+        const double expected = std::pow(10.0, savedDb / 20.0) * std::pow(frequencyMhz / 13.0, 0.6);
+        const Speckle speckle = speckleIn(envelope(cv::Range(y0, y1), cols));
+        // The grain where the receiver's white noise does not narrow it: no excess attenuation, 10 dB more
+        // gain.
+        Subject clear = s;
+        clear.attenuationDbCmMhz = 0.65;
+        clear.gainDb = 10.0;
+        const Speckle presetSpeckle =
+            speckleIn(preset.render(clear, pose, 0.0).envelope(cv::Range(y0, y1), cols));
+        const Speckle clearSpeckle =
+            speckleIn(renderer.render(clear, pose, 0.0).envelope(cv::Range(y0, y1), cols));
+        const double grain = clearSpeckle.halfLagPx / presetSpeckle.halfLagPx;
+        qInfo(
+            "%.2f MHz: deep tissue x%.2f the preset's (model %.2f), speckle SNR %.2f, grain %.2f px (x%.2f)",
+            frequencyMhz, ratio, expected, speckle.snr, clearSpeckle.halfLagPx, grain);
+        QVERIFY2(std::abs(ratio / expected - 1.0) < 0.15, "deep tissue's brightness off the model");
+        QVERIFY2(std::abs(speckle.snr - 1.91) < 0.191, "speckle no longer fully developed");
+        QVERIFY2(std::abs(grain / (13.0 / frequencyMhz) - 1.0) < 0.2, "grain not as the wavelength");
+        if (frequencyMhz == 13.0) {
+            QCOMPARE(cv::norm(envelope, presetEnvelope, cv::NORM_INF), 0.0);  // the preset is untouched
+        }
+        QVERIFY_THROWS_EXCEPTION(UsageError, renderer.setFrequency(5.0));  // below the band
+        QVERIFY_THROWS_EXCEPTION(UsageError, renderer.setFrequency(15.0));
+        QCOMPARE(renderer.frequencyMhz(), frequencyMhz);  // a refused setting changes nothing
     }
 
     void renderingIsDeterministic() {

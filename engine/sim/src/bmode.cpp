@@ -8,6 +8,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "sonopilot/core/errors.hpp"
+
 namespace sonopilot::sim {
 namespace {
 
@@ -43,6 +45,9 @@ constexpr double kTgcDbCmMhz = 0.65;     // TGC as a sonographer sets it: the mi
 constexpr double kWhiteAmplitude = 3.0;  // envelope shown as white
 constexpr double kDisplayGamma = 1.8;    // the scanner's grey map over the log-compressed range
 constexpr double kScattererCellMm = 0.07;
+// Soft tissue's diffuse backscatter amplitude grows as f^0.6 (intensity as f^1.0-1.5 in the 2-15 MHz band,
+// Duck 1990): echogenicities are the preset's, scaled by (f / f_preset)^0.6 at another frequency.
+constexpr double kBackscatterExponent = 0.6;
 constexpr double kInvStriationMm = 1.0 / 0.9;  // the muscle's striations: one per 0.9 mm of depth
 constexpr double kNegligibleExponent = 30.0;   // exp(-30) = 1e-13: a specular echo that small is left out
 constexpr std::size_t kNoiseEntries = std::size_t{1} << 16U;  // electronic noise table, complex values
@@ -244,15 +249,12 @@ bool RenderedFrame::showsCcaAt(double depthMm) const {
            std::abs(depthMm - ccaDepthMm) < std::max(kDepthWithinMm, ccaLumenRadiusMm);
 }
 
-BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec) {
-    // The point-spread function's Gaussians (FWHM = the resolutions), cut at two standard deviations (96% of
-    // the energy): along the beam (the transposed field's rows) and across it.
-    const auto gaussian = [](double sigmaPx) {
-        const int half = std::max(1, static_cast<int>(std::ceil(2.0 * sigmaPx)));
-        return cv::getGaussianKernel(2 * half + 1, sigmaPx, CV_32F);
-    };
-    axialKernel_ = gaussian(spec_.axialResolutionMm / (2.355 * spec_.pixelMm()));
-    lateralKernel_ = gaussian(spec_.lateralResolutionMm / (2.355 * spec_.pixelMm()));
+BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec), frequencyMhz_(spec.frequencyMhz) {
+    if (!(spec_.frequencyMhz > 0.0) || !(spec_.minFrequencyMhz > 0.0) ||
+        spec_.minFrequencyMhz > spec_.frequencyMhz) {
+        throw UsageError("the probe's band must run from a positive minimum frequency up to its preset");
+    }
+    setFrequency(spec_.frequencyMhz);
     // Log compression and grey map in one table indexed by a float's top 17 bits (exponent and 8 mantissa
     // bits): monotonic for positive floats, about 0.03 dB a step. Only the indices between the bottom of the
     // dynamic range and white are kept (some 2,600 ints, which stay in the L1 cache); the rest are 0 or 255.
@@ -275,6 +277,29 @@ BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec) {
     for (float& n : noise_) {
         n = uniformPart(static_cast<std::uint32_t>(xorshift(state) >> 48U));
     }
+}
+
+void BModeRenderer::setFrequency(double frequencyMhz) {
+    if (!std::isfinite(frequencyMhz) || frequencyMhz < spec_.minFrequencyMhz - 1e-9 ||
+        frequencyMhz > spec_.frequencyMhz + 1e-9) {
+        throw UsageError("transmit frequency outside the probe's band");
+    }
+    frequencyMhz_ = frequencyMhz;
+    // The point-spread function's Gaussians (FWHM = the resolutions, which grow with the wavelength), cut at
+    // two standard deviations (96% of the energy): along the beam (the transposed field's rows) and across
+    // it. Each keeps the preset's energy (its sum grows as the root of its widening): speckle's level, the
+    // root of the scatterers' energy the cell sums (Wagner 1983), and the peak echo of a flat interface (the
+    // lateral sum's gain over the axial peak's loss) then stay the preset's; what changes is their grain and
+    // the tissue's backscatter.
+    const double stretch = spec_.frequencyMhz / frequencyMhz;
+    const auto gaussian = [scale = std::sqrt(stretch)](double sigmaPx) {
+        const int half = std::max(1, static_cast<int>(std::ceil(2.0 * sigmaPx)));
+        cv::Mat k = cv::getGaussianKernel(2 * half + 1, sigmaPx, CV_32F);
+        return cv::Mat(k * scale);
+    };
+    axialKernel_ = gaussian(stretch * spec_.axialResolutionMm / (2.355 * spec_.pixelMm()));
+    lateralKernel_ = gaussian(stretch * spec_.lateralResolutionMm / (2.355 * spec_.pixelMm()));
+    diffuseScale_ = static_cast<float>(std::pow(frequencyMhz / spec_.frequencyMhz, kBackscatterExponent));
 }
 
 const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& pose, double tS) {
@@ -353,7 +378,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         const double receive = std::pow(10.0, (receiveGainDb_ + receiveTgcDbPerCm_ * d / 10.0) / 20.0);
         receiveGain_[static_cast<std::size_t>(v)] = static_cast<float>(receive);
         rowGain_[static_cast<std::size_t>(v)] =
-            static_cast<float>(receive * gain * std::exp(-alphaNp * 2.0 * (d / 10.0) * spec_.frequencyMhz));
+            static_cast<float>(receive * gain * std::exp(-alphaNp * 2.0 * (d / 10.0) * frequencyMhz_));
         const double decayDepth = d < rigidFromMm ? d : std::max(rigidFromMm, d - rigidSpanMm);
         rowGain_[static_cast<std::size_t>(h + v)] =
             static_cast<float>(std::exp(-decayDepth / kDeformationDepthMm));
@@ -379,6 +404,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     std::array<Boundary, 2 * kRegions> boundaries{};
     const double invCell = 1.0 / kScattererCellMm;
     const auto seed = static_cast<std::uint32_t>(mix(s.seed + 0x5EEDULL));
+    const float diffuse = diffuseScale_;  // the tissue's echogenicity at the transmit frequency
 
     int contactColumns = 0;
     for (int col = 0; col < w; ++col) {
@@ -454,7 +480,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
             const float* gainAt = rowGain_.data();
             if (!segment.muscle && !segment.nearCca && !segment.air && !segment.bone) {
                 for (int i = v; i < end; ++i) {
-                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * segment.amp;
+                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * segment.amp * diffuse;
                     beamSpec_[static_cast<std::size_t>(i)] = 0.0F;
                 }
             } else if (segment.muscle &&
@@ -464,7 +490,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                     const double dp = beamDepth_[static_cast<std::size_t>(i)];
                     const float amp =
                         kMuscle * (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, dp)) * kInvStriationMm));
-                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * amp;
+                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * amp * diffuse;
                     beamSpec_[static_cast<std::size_t>(i)] = 0.0F;
                 }
             } else {
@@ -512,7 +538,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                         amp = kDeep;
                     }
                     const float level = shadow * gainAt[i];
-                    beamAmp_[static_cast<std::size_t>(i)] = level * amp;
+                    beamAmp_[static_cast<std::size_t>(i)] = level * amp * diffuse;
                     beamSpec_[static_cast<std::size_t>(i)] = level * spec;
                     if (inAir || inBone) {
                         shadow = kShadow;  // behind the air's or the bone's surface

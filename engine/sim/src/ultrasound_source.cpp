@@ -34,12 +34,24 @@ devices::ReadResult SimUltrasoundSource::next() {
     return r;
 }
 
+std::vector<double> SimUltrasoundSource::frequenciesMhz() const {
+    const ProbeSpec& p = renderer_.spec();
+    return {p.frequencyMhz, 0.5 * (p.frequencyMhz + p.minFrequencyMhz), p.minFrequencyMhz};
+}
+
 bool SimUltrasoundSource::setImaging(const devices::ImagingSettings& settings) {
-    if (!std::isfinite(settings.gainDb) || !std::isfinite(settings.tgcDbPerCm)) {
+    if (!std::isfinite(settings.gainDb) || !std::isfinite(settings.tgcDbPerCm) ||
+        (settings.frequencyMhz && !std::isfinite(*settings.frequencyMhz))) {
         throw UsageError("imaging settings must be finite");
+    }
+    const ProbeSpec& p = renderer_.spec();
+    const double f = settings.frequencyMhz.value_or(p.frequencyMhz);
+    if (f < p.minFrequencyMhz - 1e-9 || f > p.frequencyMhz + 1e-9) {
+        return false;  // outside the probe's band: the scanner refuses it
     }
     imaging_ = settings;
     renderer_.setReceiveGain(settings.gainDb, settings.tgcDbPerCm);
+    renderer_.setFrequency(f);
     return true;
 }
 

@@ -58,9 +58,18 @@ public:
         receiveGainDb_ = gainDb;
         receiveTgcDbPerCm_ = tgcDbPerCm;
     }
+    /// The transmit centre frequency, within the probe's band (ProbeSpec::minFrequencyMhz to its preset;
+    /// UsageError outside it or where not finite). A lower one attenuates less (round-trip attenuation is
+    /// proportional to it) but resolves less (both resolutions grow with the wavelength) and scatters less
+    /// (diffuse backscatter amplitude as f^0.6, intensity as f^1.2, as soft tissue's; specular echoes of the
+    /// vessel's interfaces do not depend on it).
+    void setFrequency(double frequencyMhz);
+    [[nodiscard]] double frequencyMhz() const noexcept { return frequencyMhz_; }
 
 private:
     ProbeSpec spec_;
+    double frequencyMhz_;
+    float diffuseScale_ = 1.0F;  // diffuse backscatter at frequencyMhz_ against the preset's
     double receiveGainDb_ = 0.0;
     double receiveTgcDbPerCm_ = 0.0;
     RenderedFrame frame_;

@@ -10,12 +10,17 @@
 namespace sonopilot::sim {
 
 struct ProbeSpec {
-    double frequencyMhz = 13.0;  ///< the seed paper's probe
-    double apertureMm = 38.0;    ///< array length: the image's width
-    double depthMm = 40.0;       ///< imaging depth: the image's height
+    double frequencyMhz = 13.0;  ///< the seed paper's probe: the preset's centre frequency
+    /// The lowest centre frequency the array's band allows (a 13 MHz linear array's -6 dB band reaches down
+    /// to some 6-7 MHz), that a scanner's penetration preset uses for deep or attenuating necks.
+    double minFrequencyMhz = 7.5;
+    double apertureMm = 38.0;  ///< array length: the image's width
+    double depthMm = 40.0;     ///< imaging depth: the image's height
     int width =
         640;  ///< the captured frame; the image area inside it keeps square pixels, as a scanner shows it
     int height = 480;
+    /// At the preset frequency; both scale with the wavelength, 1 / f (a pulse of as many cycles, a beam of
+    /// the same aperture and focus).
     double axialResolutionMm = 0.25;  ///< a 2-cycle pulse at 13 MHz (wavelength 1540 m/s / 13 MHz = 0.118 mm)
     double lateralResolutionMm = 0.45;  ///< beam width at focus for a 38 mm, 13 MHz array
     double dynamicRangeDb = 60.0;

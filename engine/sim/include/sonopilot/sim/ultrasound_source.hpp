@@ -30,8 +30,10 @@ public:
     [[nodiscard]] std::string_view backend() const override { return "sim"; }
     [[nodiscard]] devices::ReadResult next() override;
     [[nodiscard]] std::optional<double> spacingMm() const override { return renderer_.spec().pixelMm(); }
-    /// The virtual scanner takes gain and TGC, as a research scanner's interface does.
+    /// The virtual scanner takes gain, TGC and frequency, as a research scanner's interface does.
     [[nodiscard]] bool takesImagingSettings() const override { return true; }
+    /// The preset, the band's middle and its bottom (ProbeSpec): 13, 10.25 and 7.5 MHz by default.
+    [[nodiscard]] std::vector<double> frequenciesMhz() const override;
     [[nodiscard]] bool setImaging(const devices::ImagingSettings& settings) override;
     [[nodiscard]] const devices::ImagingSettings& imaging() const noexcept { return imaging_; }
     /// The last rendered frame's ground truth (plane offset, CCA depth, indentation, contact, image area);
