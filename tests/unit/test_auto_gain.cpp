@@ -35,7 +35,8 @@ Settled settle(sim::SimUltrasoundSource& source, ultrasound::AutoGain& gain, int
         const devices::ReadResult r = source.next();
         const ultrasound::FrameAnalysis& a = analyzer.analyze(r.frame.grey, source.spacingMm());
         if (const auto s = gain.update(r.frame.grey, a)) {
-            if (!source.setImaging({.gainDb = s->gainDb, .tgcDbPerCm = s->tgcDbPerCm})) {
+            if (!source.setImaging(
+                    {.gainDb = s->gainDb, .tgcDbPerCm = s->tgcDbPerCm, .frequencyMhz = s->frequencyMhz})) {
                 qFatal("the virtual scanner refused settings");
             }
         }
@@ -133,6 +134,125 @@ private slots:
         // The scanner the source models took exactly what was asked.
         QCOMPARE(source.imaging().gainDb, r.setting.gainDb);
         QCOMPARE(source.imaging().tgcDbPerCm, r.setting.tgcDbPerCm);
+    }
+
+    // Where the artery's band (30-70% of the depth) stays at the receiver's noise with the gain at its cap,
+    // the frequency steps down (a penetration preset), one step at a time, until the tissue there shows over
+    // the noise; a subject whose tissue shows, or a controller told not to, keeps the preset's frequency.
+    void anArteryBandAtTheNoiseStepsTheFrequencyDown_data() {
+        QTest::addColumn<double>("presetGainDb");
+        QTest::addColumn<double>("attenuation");
+        QTest::addColumn<double>("fatMm");
+        QTest::addColumn<bool>("stepFrequency");
+        QTest::addColumn<double>("expectMhz");  // 0: the preset's, left unset
+        QTest::newRow("the built-in subject") << 0.0 << 0.65 << 5.0 << true << 0.0;
+        QTest::newRow("dim preset, -12 dB: gain is enough") << -12.0 << 0.65 << 5.0 << true << 0.0;
+        QTest::newRow("attenuation 1.1 dB/cm/MHz: one step") << 0.0 << 1.1 << 5.0 << true << 10.25;
+        QTest::newRow("attenuation 1.2 dB/cm/MHz: two") << 0.0 << 1.2 << 5.0 << true << 7.5;
+        QTest::newRow("attenuation 1.2, preset -8 dB: the bottom, still dim")
+            << -8.0 << 1.2 << 5.0 << true << 7.5;
+        QTest::newRow("attenuation 1.2, not allowed to step") << 0.0 << 1.2 << 5.0 << false << 0.0;
+    }
+    void anArteryBandAtTheNoiseStepsTheFrequencyDown() {
+        QFETCH(double, presetGainDb);
+        QFETCH(double, attenuation);
+        QFETCH(double, fatMm);
+        QFETCH(bool, stepFrequency);
+        QFETCH(double, expectMhz);
+        sim::Subject s;
+        s.gainDb = presetGainDb;
+        s.attenuationDbCmMhz = attenuation;
+        s.fatMm = fatMm;
+        const auto pose = sim::probeOverCca(s, 0.0, -2.0);
+        ultrasound::AutoGainParams p;
+        p.stepFrequency = stepFrequency;
+        // The gain alone, at the preset's frequency: what the artery's band reaches over the noise there.
+        sim::SimUltrasoundSource fixedFrequency(s);
+        fixedFrequency.setProbePose(pose);
+        ultrasound::AutoGain gainOnly(p);
+        const Settled atPreset = settle(fixedFrequency, gainOnly, 4 * p.maxFrames);
+        sim::SimUltrasoundSource source(s);
+        source.setProbePose(pose);
+        ultrasound::AutoGain gain(p);
+        gain.setFrequencies(source.frequenciesMhz());
+        const Settled r = settle(source, gain, 4 * p.maxFrames);
+        qInfo(
+            "%s: artery's band %.1f dB over the noise at 13 MHz, %.1f dB at %.2f MHz (gain %+.1f, TGC %+.2f)",
+            QTest::currentDataTag(), gainOnly.arteryBandOverNoiseDb(), gain.arteryBandOverNoiseDb(),
+            r.setting.frequencyMhz.value_or(13.0), r.setting.gainDb, r.setting.tgcDbPerCm);
+        QCOMPARE(r.phase, ultrasound::AutoGain::Phase::Settled);
+        QCOMPARE(r.setting.frequencyMhz.value_or(0.0), expectMhz);
+        QCOMPARE(source.imaging().frequencyMhz.value_or(0.0), expectMhz);  // the scanner took it
+        if (expectMhz == 0.0) {
+            QCOMPARE(r.setting.gainDb, atPreset.setting.gainDb);  // the same as without frequencies
+            QCOMPARE(r.setting.tgcDbPerCm, atPreset.setting.tgcDbPerCm);
+            QVERIFY(!stepFrequency || gain.arteryBandOverNoiseDb() >= p.noiseMarginDb);
+        } else {
+            // Stepped because the preset's frequency left the artery's band at the noise, and stopped where
+            // it shows (or at the probe band's bottom); the band further over the noise than the gain alone
+            // got it.
+            QVERIFY(gainOnly.arteryBandOverNoiseDb() < p.noiseMarginDb);
+            QVERIFY(gain.arteryBandOverNoiseDb() > gainOnly.arteryBandOverNoiseDb() + 1.0);
+            if (expectMhz > source.frequenciesMhz().back()) {
+                QVERIFY(gain.arteryBandOverNoiseDb() >= p.noiseMarginDb);
+            }
+        }
+    }
+
+    // Where the gain lifted the receiver's noise into the image, a lumen shows the noise, not black: the
+    // analysis takes the noise's mean out of the wall-to-lumen ratio, so that a dim subject's artery, walls
+    // well above the noise, is still a vessel; a dark gap in the same dim tissue is still not one.
+    void theLiftedNoiseIsTakenOutOfTheWallRatio_data() {
+        QTest::addColumn<bool>("gap");
+        QTest::newRow("a dim subject's artery") << false;
+        QTest::newRow("a dark gap above it") << true;
+    }
+    void theLiftedNoiseIsTakenOutOfTheWallRatio() {
+        QFETCH(bool, gap);
+        sim::Subject s;
+        s.gainDb = -12.0;  // deep under much fat, in strongly attenuating tissue: the gain at its cap
+        s.attenuationDbCmMhz = 1.1;
+        s.fatMm = 14.0;
+        s.ccaDepthMm = 32.0;
+        if (gap) {
+            s.confounders.push_back({.depthMm = 9.0, .lengthMm = 40.0, .heightMm = 4.0, .lateralMm = 0.0});
+        }
+        sim::SimUltrasoundSource source(s);
+        source.setProbePose(sim::probeOverCca(s, 0.0, -2.0));
+        ultrasound::AutoGain gain;
+        gain.setFrequencies(source.frequenciesMhz());
+        const Settled r = settle(source, gain, 4 * ultrasound::AutoGainParams{}.maxFrames);
+        QVERIFY(gain.noiseMeanGrey() > 5.0);          // the gain lifted the noise into the image
+        QVERIFY(gain.noiseMeanGrey() < r.noiseGrey);  // below the level one pixel in five of it passes
+        const devices::ReadResult frame = source.next();
+        ultrasound::BModeAnalyzer told;
+        told.setNoiseGrey(gain.noiseGrey());
+        told.setNoiseMeanGrey(gain.noiseMeanGrey());
+        ultrasound::BModeAnalyzer untold;
+        untold.setNoiseGrey(gain.noiseGrey());
+        const ultrasound::CcaResult withNoise = told.analyze(frame.frame.grey, source.spacingMm()).cca;
+        const ultrasound::CcaResult raw = untold.analyze(frame.frame.grey, source.spacingMm()).cca;
+        const double spacing = *source.spacingMm();
+        const sim::RenderedFrame& truth = source.lastFrame();
+        const auto depthOf = [&](const ultrasound::LumenCandidate& c) {
+            return (static_cast<double>(c.centre.y) - truth.imageArea.y) * spacing;
+        };
+        const auto why = [](const ultrasound::CcaResult& c) { return c.reason != nullptr ? c.reason : "-"; };
+        qInfo("%s at %.2f MHz, noise mean grey %.1f: CCA %d with the noise taken out (%s), %d without (%s)",
+              QTest::currentDataTag(), r.setting.frequencyMhz.value_or(13.0), gain.noiseMeanGrey(),
+              withNoise.cca ? 1 : 0, why(withNoise), raw.cca ? 1 : 0, why(raw));
+        if (gap) {
+            // No longitudinal candidate at the gap's depth, with the noise taken out or not.
+            const double gapDepthMm = s.skinMm + 9.0;
+            for (const auto& c : withNoise.candidates) {
+                QVERIFY2(!c.longitudinal || std::abs(depthOf(c) - gapDepthMm) > 3.0,
+                         "the dark gap taken for a vessel");
+            }
+        } else {
+            QVERIFY2(!raw.cca, "the raw ratio already finds it: the row tests nothing");
+            QVERIFY2(withNoise.cca, "the dim artery missed");
+            QVERIFY2(truth.showsCcaAt(depthOf(withNoise.candidates.front())), "a vessel other than the CCA");
+        }
     }
 
     void aPresetThatShowsTissueWellIsLeftAlone() {

@@ -386,6 +386,15 @@ const Schema& Schema::builtin() {
         s.add(number("ultrasound.auto_gain_max_lift_db", 16.0, 0.0, 40.0,
                      "Auto gain: most gain it adds or takes at any depth, over the scanner's preset (more "
                      "lifts the receiver's noise into the lumen)."));
+        s.add({.key = "ultrasound.auto_frequency",
+               .type = T::Bool,
+               .defaultValue = true,
+               .description = "Auto gain: where the tissue at the artery's depths stays at the receiver's "
+                              "noise, step the transmit frequency down (a penetration preset), where the "
+                              "source offers frequencies (the virtual scanner does)."});
+        s.add(number("ultrasound.auto_frequency_noise_margin_db", 4.0, 0.0, 20.0,
+                     "Auto frequency: the band where the CCA lies (30-70% of the depth) counts as noise "
+                     "while it lies less than this above the noise's level there."));
         return s;
     }();
     return schema;

@@ -17,22 +17,41 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
     if (last_ == nullptr || !source.takesImagingSettings()) {
         return feedback;
     }
+    if (!frequenciesAsked_) {
+        frequenciesAsked_ = true;
+        gain_.setFrequencies(source.frequenciesMhz());
+    }
     const auto before = gain_.phase();
+    const std::optional<double> frequencyBefore = gain_.setting().frequencyMhz;
+    const int framesBefore = gain_.framesUsed();
     if (const auto setting = gain_.update(frame.frame.grey, *last_)) {
-        if (source.setImaging({.gainDb = setting->gainDb, .tgcDbPerCm = setting->tgcDbPerCm})) {
+        if (setting->frequencyMhz != frequencyBefore) {
+            const auto& b = gain_.lastLevels();
+            kLog.log(log::Level::Info,
+                     "auto gain: the tissue at the artery's depths is at the receiver's noise (grey %.0f at "
+                     "%.0f mm, %.1f dB over it, after %d frames): transmit frequency down to %.2f MHz, gain "
+                     "from the preset",
+                     b.middleGrey, b.middleDepthMm, gain_.arteryBandOverNoiseDb(), framesBefore,
+                     setting->frequencyMhz.value_or(0.0));
+        }
+        if (source.setImaging({.gainDb = setting->gainDb,
+                               .tgcDbPerCm = setting->tgcDbPerCm,
+                               .frequencyMhz = setting->frequencyMhz})) {
             analyzer_.setNoiseGrey(gain_.noiseGrey());
+            analyzer_.setNoiseMeanGrey(gain_.noiseMeanGrey());
         } else {
-            kLog.log(log::Level::Warn, "the B-mode source refused gain and TGC settings");
+            kLog.log(log::Level::Warn, "the B-mode source refused gain, TGC or frequency settings");
         }
     }
     if (before != gain_.phase() && gain_.phase() == ultrasound::AutoGain::Phase::Settled) {
         const auto& g = gain_.setting();
         const auto& b = gain_.lastLevels();
         kLog.log(log::Level::Info,
-                 "auto gain settled after %d frames: gain %+.1f dB, TGC %+.2f dB/cm over the preset "
-                 "(tissue at grey %.0f at %.0f mm, %.0f at %.0f mm)",
-                 gain_.framesUsed(), g.gainDb, g.tgcDbPerCm, b.upperGrey, b.upperDepthMm, b.lowerGrey,
-                 b.lowerDepthMm);
+                 "auto gain settled after %d frames: gain %+.1f dB, TGC %+.2f dB/cm over the preset%s "
+                 "(tissue at grey %.0f at %.0f mm, %.0f at %.0f mm; %.1f dB over the noise at %.0f mm)",
+                 gain_.framesUsed(), g.gainDb, g.tgcDbPerCm, g.frequencyMhz ? ", at a lower frequency" : "",
+                 b.upperGrey, b.upperDepthMm, b.lowerGrey, b.lowerDepthMm, gain_.arteryBandOverNoiseDb(),
+                 b.middleDepthMm);
     }
     return feedback;
 }

@@ -167,6 +167,7 @@ void judge(ScanReport& r, ScanRig& rig, const sim::Subject& subject, const HeldI
     r.intimaScore = held.heldScore();
     r.gainDb = rig.source().imaging().gainDb;
     r.tgcDbPerCm = rig.source().imaging().tgcDbPerCm;
+    r.frequencyMhz = rig.source().imaging().frequencyMhz.value_or(sim::ProbeSpec{}.frequencyMhz);
     r.bestAchievable = bestAchievableIntima(subject, rig.source().imaging());
     // The held vessel is the CCA when the image plane passes through the artery's axis and the vessel the
     // analysis holds lies at the artery's depth in the image (the renderer's, with the tissue above it
@@ -453,6 +454,7 @@ nlohmann::json ScanReport::toJson() const {
             {"corrupt_frames", corruptFrames},
             {"gain_db", std::round(gainDb * 10.0) / 10.0},
             {"tgc_db_per_cm", std::round(tgcDbPerCm * 100.0) / 100.0},
+            {"frequency_mhz", r2(frequencyMhz)},
             {"latency_p50_ms", r2(latency.quantile(0.5))},
             {"latency_p99_ms", r2(latency.quantile(0.99))}};
 }
@@ -489,6 +491,9 @@ nlohmann::json summarise(const std::vector<nlohmann::json>& reports) {
 int bestAchievableIntima(const sim::Subject& subject, const devices::ImagingSettings& imaging) {
     sim::BModeRenderer renderer;
     renderer.setReceiveGain(imaging.gainDb, imaging.tgcDbPerCm);
+    if (imaging.frequencyMhz) {
+        renderer.setFrequency(*imaging.frequencyMhz);
+    }
     ultrasound::BModeAnalyzer analyzer;
     int best = 0;
     for (const double press : {1.0, 2.0, 3.0, 5.0}) {

@@ -69,6 +69,7 @@ const FrameAnalysis& BModeAnalyzer::analyze(const cv::Mat& grey, std::optional<d
 
     detail::detectContact(g, params_, std::max(ws_->area.noiseFloor, noiseGrey_), ws_->contact, r.contact,
                           r.partialContact);
+    ws_->cca.noiseMeanGrey = noiseMeanGrey_;
     detail::detectCca(g, params_, followDepthMm_, avoidDepthMm_, ws_->cca, r.cca);
     if (r.cca.cca && g.spacingKnown) {
         r.cca.diameterMm = r.cca.diameterPx * g.spacingMm;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
+#include <utility>
 
 #include "internal.hpp"
 #include "sonopilot/core/config.hpp"
@@ -15,6 +17,9 @@ constexpr int kRowStep = 2;               // every other row and column: 1/4 of 
 // One pixel in five of complex Gaussian noise lies this far above its rms level (P(|n| > r) = e^(-r^2/2)
 // with r = 1.79): where the preset's display floor sits, so that the preset shows the noise black.
 constexpr double kNoiseTailDb = 5.1;
+// The mean of its log-compressed envelope lies this far from its rms level (E[ln R^2] = ln(2 sigma^2) - the
+// Euler-Mascheroni constant, for a Rayleigh envelope R): what a lumen shows, where the noise shows at all.
+constexpr double kNoiseLogMeanDb = -2.5;
 
 double bandPercentile(const cv::Mat& grey, const cv::Rect& area, int y0, int y1, double q) {
     std::array<int, 256> histogram{};
@@ -41,6 +46,10 @@ BandLevels measureBands(const cv::Mat& grey, const cv::Rect& area, double spacin
     const int lower1 = area.y + static_cast<int>(0.90 * h);
     b.upperGrey = bandPercentile(grey, area, upper0, upper1, percentile);
     b.lowerGrey = bandPercentile(grey, area, lower0, lower1, percentile);
+    const int middle0 = area.y + static_cast<int>(0.30 * h);
+    const int middle1 = area.y + static_cast<int>(0.70 * h);
+    b.middleGrey = bandPercentile(grey, area, middle0, middle1, percentile);
+    b.middleDepthMm = 0.5 * (middle0 + middle1 - 2 * area.y) * spacingMm;
     b.upperDepthMm = 0.5 * (upper0 + upper1 - 2 * area.y) * spacingMm;
     b.lowerDepthMm = 0.5 * (lower0 + lower1 - 2 * area.y) * spacingMm;
     return b;
@@ -54,10 +63,14 @@ AutoGainParams autoGainParamsFromConfig(const config::Config& config) {
     p.toleranceDb = config.getNumber("ultrasound.auto_gain_tolerance_db");
     p.settleFrames = static_cast<int>(config.getInt("ultrasound.auto_gain_settle_frames"));
     p.averageFrames = static_cast<int>(config.getInt("ultrasound.auto_gain_average_frames"));
+    p.stepFrequency = config.getBool("ultrasound.auto_frequency");
+    p.noiseMarginDb = config.getNumber("ultrasound.auto_frequency_noise_margin_db");
     return p;
 }
 
-AutoGain::AutoGain(AutoGainParams params) : params_(params) {}
+AutoGain::AutoGain(AutoGainParams params) : params_(params) {
+    restart();
+}
 
 void AutoGain::restart() {
     phase_ = Phase::Waiting;
@@ -65,14 +78,53 @@ void AutoGain::restart() {
     levels_ = {};
     frames_ = 0;
     noiseGrey_ = 0;
+    noiseMeanGrey_ = 0.0;
+    frequency_ = 0;
+    arteryOverNoiseDb_ = std::numeric_limits<double>::quiet_NaN();
     contactRun_ = 0;
     sum_ = {};
     summed_ = 0;
     skipNext_ = false;
 }
 
+void AutoGain::setFrequencies(std::vector<double> frequenciesMhz) {
+    frequenciesMhz_ = std::move(frequenciesMhz);
+    restart();
+}
+
+std::optional<GainSetting> AutoGain::settle() {
+    phase_ = Phase::Settled;
+    // The receiver's noise at the artery's band's lift, and the band over it (dB above the display's floor:
+    // the preset shows the noise's rms level at the floor, kNoiseTailDb below the level one pixel in five of
+    // it passes, the band's percentile).
+    const double liftDb = setting_.gainDb + setting_.tgcDbPerCm * levels_.middleDepthMm / 10.0;
+    const double bandDb =
+        params_.dynamicRangeDb *
+        std::pow(std::clamp(levels_.middleGrey, 0.0, 255.0) / 255.0, 1.0 / params_.displayGamma);
+    arteryOverNoiseDb_ = bandDb - (liftDb + kNoiseTailDb);
+    if (!params_.stepFrequency || frequency_ + 1 >= frequenciesMhz_.size() ||
+        arteryOverNoiseDb_ >= params_.noiseMarginDb) {
+        return std::nullopt;
+    }
+    // The artery's band is the noise: one frequency down, and the gain over again from the preset there.
+    ++frequency_;
+    phase_ = Phase::Adjusting;
+    setting_ = {.frequencyMhz = frequenciesMhz_[frequency_]};
+    frames_ = 0;
+    noiseGrey_ = 0;
+    noiseMeanGrey_ = 0.0;
+    sum_ = {};
+    summed_ = 0;
+    skipNext_ = true;
+    return setting_;
+}
+
 std::optional<GainSetting> AutoGain::update(const cv::Mat& grey, const FrameAnalysis& analysis) {
-    const bool inContact = analysis.ok && analysis.contact.tissueVisible && !analysis.partialContact.partial;
+    // In contact: enough of the image above the noise floor (less than the analysis asks to call tissue
+    // visible, which a dim subject's image, bright only near the skin, does not reach until the gain is up),
+    // and no partial contact.
+    const bool inContact = analysis.ok && analysis.contact.tissueFraction >= params_.contactTissueFraction &&
+                           !analysis.partialContact.partial;
     if (!params_.enabled || phase_ == Phase::Settled || grey.empty()) {
         return std::nullopt;
     }
@@ -95,6 +147,8 @@ std::optional<GainSetting> AutoGain::update(const cv::Mat& grey, const FrameAnal
     const BandLevels b = measureBands(grey, analysis.area.rect, analysis.spacingMm, params_.percentile);
     sum_.upperGrey += b.upperGrey;
     sum_.lowerGrey += b.lowerGrey;
+    sum_.middleGrey += b.middleGrey;
+    sum_.middleDepthMm = b.middleDepthMm;
     sum_.upperDepthMm = b.upperDepthMm;
     sum_.lowerDepthMm = b.lowerDepthMm;
     if (++summed_ < params_.averageFrames && frames_ < params_.maxFrames) {
@@ -103,6 +157,7 @@ std::optional<GainSetting> AutoGain::update(const cv::Mat& grey, const FrameAnal
     levels_ = sum_;
     levels_.upperGrey /= summed_;
     levels_.lowerGrey /= summed_;
+    levels_.middleGrey /= summed_;
     sum_ = {};
     summed_ = 0;
     // Grey back to dB below white through the display map; a clipped band reads as the floor, so the error
@@ -114,8 +169,7 @@ std::optional<GainSetting> AutoGain::update(const cv::Mat& grey, const FrameAnal
     const double errUpperDb = db(params_.targetGrey) - db(levels_.upperGrey);
     const double errLowerDb = db(params_.targetGrey) - db(levels_.lowerGrey);
     if (std::abs(errUpperDb) <= params_.toleranceDb && std::abs(errLowerDb) <= params_.toleranceDb) {
-        phase_ = Phase::Settled;
-        return std::nullopt;
+        return settle();
     }
     // Lifts at the two bands' depths that would put both on target, each step limited; then the line through
     // them is capped at the face and at the bottom of the image area measured (AutoGainParams::maxLiftDb).
@@ -135,19 +189,20 @@ std::optional<GainSetting> AutoGain::update(const cv::Mat& grey, const FrameAnal
     GainSetting next;
     next.gainDb = atFace;
     next.tgcDbPerCm = (atBottom - atFace) / std::max(0.1, bottomMm / 10.0);
+    next.frequencyMhz = setting_.frequencyMhz;
     if (frames_ >= params_.maxFrames || (std::abs(next.gainDb - setting_.gainDb) < 0.1 &&
                                          std::abs(next.tgcDbPerCm - setting_.tgcDbPerCm) < 0.05)) {
-        phase_ = Phase::Settled;  // out of frames, or against the cap: hold what it has
-        return std::nullopt;
+        return settle();  // out of frames, or against the cap: hold what it has, or step down
     }
     setting_ = next;
     skipNext_ = true;
     const double maxLift = std::max(atFace, atBottom);
-    noiseGrey_ = maxLift > 0.0
-                     ? static_cast<int>(std::ceil(
-                           255.0 * std::pow(std::min(1.0, (maxLift + kNoiseTailDb) / params_.dynamicRangeDb),
-                                            params_.displayGamma)))
-                     : 0;
+    const auto greyAt = [&](double dbOverFloor) {
+        return 255.0 *
+               std::pow(std::clamp(dbOverFloor / params_.dynamicRangeDb, 0.0, 1.0), params_.displayGamma);
+    };
+    noiseGrey_ = maxLift > 0.0 ? static_cast<int>(std::ceil(greyAt(maxLift + kNoiseTailDb))) : 0;
+    noiseMeanGrey_ = maxLift > 0.0 ? greyAt(maxLift + kNoiseLogMeanDb) : 0.0;
     return setting_;
 }
 

@@ -55,6 +55,7 @@ struct CcaWorkspace {
     std::vector<int> prefix;        ///< vertical prefix sums of one column
     std::vector<float> reciprocal;  ///< 1 / (window rows x taps), by window rows
     double tissueLevel = 0.0;       ///< median of the column means: the frame's typical brightness
+    double noiseMeanGrey = 0.0;     ///< the receiver's noise's mean grey (BModeAnalyzer::setNoiseMeanGrey)
     std::vector<Run> runs;          ///< kMaxRunsPerColumn per column
     std::vector<int> runCount;
     std::vector<int> parent;  ///< union-find over runs

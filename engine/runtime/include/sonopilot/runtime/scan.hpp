@@ -87,9 +87,10 @@ struct ScanReport {
     double maxIndentationMm = 0.0;
     std::uint64_t limiterRejections = 0;
     std::uint64_t corruptFrames = 0;
-    double gainDb = 0.0;      ///< the receive gain the auto gain set over the subject's preset
-    double tgcDbPerCm = 0.0;  ///< and its TGC slope
-    LatencyStats latency;     ///< frame to setpoint
+    double gainDb = 0.0;        ///< the receive gain the auto gain set over the subject's preset
+    double tgcDbPerCm = 0.0;    ///< and its TGC slope
+    double frequencyMhz = 0.0;  ///< the transmit frequency it ended at
+    LatencyStats latency;       ///< frame to setpoint
 
     [[nodiscard]] nlohmann::json toJson() const;
 };
@@ -148,7 +149,8 @@ private:
 [[nodiscard]] nlohmann::json summarise(const std::vector<nlohmann::json>& reports);
 
 /// The best intima score the analysis gives on this subject: on the artery's axis, aligned with it, at a few
-/// presses, at the receive gain the run settled on. The reference for "at least half the best achievable".
+/// presses, at the receive gain and frequency the run settled on. The reference for "at least half the best
+/// achievable".
 [[nodiscard]] int bestAchievableIntima(const sim::Subject& subject,
                                        const devices::ImagingSettings& imaging = {});
 

@@ -3,6 +3,7 @@
 // score, skin contact and partial contact. One analyzer per stream: it keeps the previous frame for eq. 4 and
 // owns every buffer, so after the first frames of a size it allocates nothing.
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 
@@ -39,6 +40,9 @@ public:
     /// tissue is visible only above it, so that a lifted probe's amplified noise is not taken for skin
     /// contact.
     void setNoiseGrey(int grey) noexcept { noiseGrey_ = grey; }
+    /// The noise's mean grey level at that gain (AutoGain::noiseMeanGrey): what a lumen shows where the gain
+    /// lifted the noise into the image, taken out of the wall-to-lumen ratio. 0: the noise is black.
+    void setNoiseMeanGrey(double grey) noexcept { noiseMeanGrey_ = std::max(0.0, grey); }
     /// Forget the previous frame (a new stream), so the next contact difference is not against a stale frame.
     void resetStream();
 
@@ -55,6 +59,7 @@ private:
     std::optional<double> followDepthMm_;
     std::optional<double> avoidDepthMm_;
     int noiseGrey_ = 0;
+    double noiseMeanGrey_ = 0.0;
     FrameAnalysis result_;
     std::unique_ptr<detail::Workspace> ws_;
 };

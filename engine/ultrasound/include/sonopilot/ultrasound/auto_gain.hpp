@@ -11,10 +11,19 @@
 // the first frame in full contact, measures on contact frames only (not the first few of a touch, and each
 // step on the mean of a few frames), and settles once both bands are within the tolerance (or after a frame
 // budget); then it holds, so that the gain does not move under the intima search's scores. Where the
-// receiver's noise is what makes a band dark, more gain only lifts the noise: the lift is capped, and the
-// image is analysed as it is.
+// receiver's noise is what makes a band dark, more gain only lifts the noise: the lift is capped. Then, where
+// the scanner offers a lower transmit frequency, the controller does what a sonographer does with a deep or
+// strongly attenuating neck (the penetration preset): attenuation in dB is proportional to the frequency, so
+// a lower one brings the deep echoes up out of the noise, at a coarser resolution. It steps down one
+// frequency at a time, starting the gain over from the preset at each, while the artery's band (30-70% of the
+// depth, where the CCA lies), settled, is still no brighter than the noise; otherwise the image is analysed
+// as it is. (Testing the lower band instead stepped 51 of the hard 120 down, many of them with a shallow
+// artery that showed well at the preset.) The noise's mean level at the setting goes to the analysis too
+// (noiseMeanGrey), which takes it out of the CCA's wall-to-lumen ratio.
 
+#include <cstddef>
 #include <optional>
+#include <vector>
 
 #include <opencv2/core/mat.hpp>
 
@@ -41,6 +50,9 @@ struct AutoGainParams {
     /// enough to cost 3 of its 30 holds, and with 4 dB a typical subject's deep band (darker than its upper
     /// one, as in the real images) still moved its gain; 6 dB leaves the default cohort's presets alone.
     double toleranceDb = 6.0;
+    /// A frame counts as in contact from this fraction of the image area above the noise floor: a dim
+    /// subject's image, bright only near the skin, shows 16-30% in contact, the probe in air 3-8%.
+    double contactTissueFraction = 0.15;
     int maxFrames = 40;         ///< contact frames measured to settle in; then it holds wherever it got to
     int settleFrames = 4;       ///< frames of each touch not measured: the face still settling into the skin
     int averageFrames = 3;      ///< frames whose levels are averaged for each step
@@ -53,6 +65,13 @@ struct AutoGainParams {
     /// cap (capping at the frame's bottom instead cost a default subject, whose dim deep tissue it
     /// brightened).
     double maxLiftDb = 16.0;
+    /// Step the transmit frequency down where the artery's band is at the noise (the scanner must offer
+    /// frequencies: setFrequencies).
+    bool stepFrequency = true;
+    /// The artery's band counts as noise while its level lies less than this above the level the receiver's
+    /// noise alone reaches there (both at `percentile`, at the band's lift). Tissue as strong as the noise
+    /// lifts the band 3 dB over it.
+    double noiseMarginDb = 4.0;
 };
 
 /// From `ultrasound.auto_gain*`.
@@ -62,6 +81,7 @@ struct AutoGainParams {
 struct GainSetting {
     double gainDb = 0.0;
     double tgcDbPerCm = 0.0;
+    std::optional<double> frequencyMhz;  ///< none: the scanner's preset
 };
 
 struct BandLevels {
@@ -69,9 +89,11 @@ struct BandLevels {
     double lowerGrey = 0.0;
     double upperDepthMm = 0.0;  ///< the bands' centres below the face
     double lowerDepthMm = 0.0;
+    double middleGrey = 0.0;  ///< 30% to 70% of the depth, where the CCA lies: what the frequency is for
+    double middleDepthMm = 0.0;
 };
 
-/// The two bands' levels in the frame's image area (spacing in mm per pixel).
+/// The bands' levels in the frame's image area (spacing in mm per pixel).
 [[nodiscard]] BandLevels measureBands(const cv::Mat& grey, const cv::Rect& area, double spacingMm,
                                       double percentile);
 
@@ -85,6 +107,12 @@ public:
     [[nodiscard]] std::optional<GainSetting> update(const cv::Mat& grey, const FrameAnalysis& analysis);
     /// Starts over from the preset (a new patient, or the operator asks again).
     void restart();
+    /// The transmit frequencies the scanner offers, the preset's first and then downwards (empty: it offers
+    /// none, and the frequency is never changed). Starts over from the preset.
+    void setFrequencies(std::vector<double> frequenciesMhz);
+    /// How far the settled artery's band lay above the noise's level, dB (what the frequency step tests); NaN
+    /// before it settled.
+    [[nodiscard]] double arteryBandOverNoiseDb() const noexcept { return arteryOverNoiseDb_; }
 
     [[nodiscard]] Phase phase() const noexcept { return phase_; }
     [[nodiscard]] const GainSetting& setting() const noexcept { return setting_; }
@@ -94,14 +122,25 @@ public:
     /// level one pixel in five of the noise passes at the preset, lifted by the largest lift in the image);
     /// 0 at or below the preset.
     [[nodiscard]] int noiseGrey() const noexcept { return noiseGrey_; }
+    /// The noise's mean grey level there (what a lumen shows at the present setting); 0 at or below the
+    /// preset.
+    [[nodiscard]] double noiseMeanGrey() const noexcept { return noiseMeanGrey_; }
 
 private:
+    /// Settles with the levels measured last; or, where the artery's band is the noise and a lower frequency
+    /// is left, steps down to it and returns the setting to apply.
+    [[nodiscard]] std::optional<GainSetting> settle();
+
     AutoGainParams params_;
     Phase phase_ = Phase::Waiting;
     GainSetting setting_;
     BandLevels levels_;
     int frames_ = 0;
     int noiseGrey_ = 0;
+    double noiseMeanGrey_ = 0.0;
+    std::vector<double> frequenciesMhz_;
+    std::size_t frequency_ = 0;  // index into frequenciesMhz_
+    double arteryOverNoiseDb_;
     int contactRun_ = 0;  // consecutive frames in contact
     BandLevels sum_;      // levels summed over the frames of the present step
     int summed_ = 0;
