@@ -230,8 +230,8 @@ LumenCandidate describe(const Geometry& g, const AnalysisParams& params, CcaWork
     // Walls against lumen, each less the receiver's noise where the gain lifted it into the image: there the
     // lumen shows the noise, not black, and a wall echoing well above it still gives a low ratio of the raw
     // greys (hard0013 at 7.5 MHz and +16 dB: 1.46 against the 2.0 asked, its walls plainly visible). At the
-    // preset the noise is black and the ratio is the raw one. Tissue around a dark gap is no brighter than the rest
-    // of the frame, which wallContrast still tests on the raw greys.
+    // preset the noise is black and the ratio is the raw one. Tissue around a dark gap is no brighter than
+    // the rest of the frame, which wallContrast still tests on the raw greys.
     const double wall = std::min(farMean, nearMean);
     c.wallRatio = (wall - ws.noiseMeanGrey) / std::max(1.0, c.lumenMean - ws.noiseMeanGrey);
     c.wallContrast = wall / std::max(1.0, ws.tissueLevel);

@@ -22,6 +22,7 @@
 // (noiseMeanGrey), which takes it out of the CCA's wall-to-lumen ratio.
 
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -140,7 +141,7 @@ private:
     double noiseMeanGrey_ = 0.0;
     std::vector<double> frequenciesMhz_;
     std::size_t frequency_ = 0;  // index into frequenciesMhz_
-    double arteryOverNoiseDb_;
+    double arteryOverNoiseDb_ = std::numeric_limits<double>::quiet_NaN();
     int contactRun_ = 0;  // consecutive frames in contact
     BandLevels sum_;      // levels summed over the frames of the present step
     int summed_ = 0;
