@@ -145,7 +145,7 @@ private:
             bool ok = false;
             const double f = parser.value("frequency").toDouble(&ok);
             const sim::ProbeSpec& p = renderer.spec();
-            if (!ok || !(f >= p.minFrequencyMhz && f <= p.frequencyMhz)) {
+            if (!ok || !p.inBand(f)) {
                 throw UsageError("--frequency: '" + parser.value("frequency").toStdString() +
                                  "' is not a frequency in the probe's band (" +
                                  std::to_string(p.minFrequencyMhz) + " to " + std::to_string(p.frequencyMhz) +

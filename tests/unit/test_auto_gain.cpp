@@ -201,22 +201,15 @@ private slots:
 
     // Where the gain lifted the receiver's noise into the image, a lumen shows the noise, not black: the
     // analysis takes the noise's mean out of the wall-to-lumen ratio, so that a dim subject's artery, walls
-    // well above the noise, is still a vessel; a dark gap in the same dim tissue is still not one.
-    void theLiftedNoiseIsTakenOutOfTheWallRatio_data() {
-        QTest::addColumn<bool>("gap");
-        QTest::newRow("a dim subject's artery") << false;
-        QTest::newRow("a dark gap above it") << true;
-    }
+    // well above the noise, is still a vessel. (A dark gap in such an image, 6 or 9 mm deep, showed only as
+    // pieces too short across the image, rejected before the wall test; so no row here shows the wall
+    // contrast telling a gap from a vessel under the noise correction.)
     void theLiftedNoiseIsTakenOutOfTheWallRatio() {
-        QFETCH(bool, gap);
         sim::Subject s;
         s.gainDb = -12.0;  // deep under much fat, in strongly attenuating tissue: the gain at its cap
         s.attenuationDbCmMhz = 1.1;
         s.fatMm = 14.0;
         s.ccaDepthMm = 32.0;
-        if (gap) {
-            s.confounders.push_back({.depthMm = 9.0, .lengthMm = 40.0, .heightMm = 4.0, .lateralMm = 0.0});
-        }
         sim::SimUltrasoundSource source(s);
         source.setProbePose(sim::probeOverCca(s, 0.0, -2.0));
         ultrasound::AutoGain gain;
@@ -232,27 +225,17 @@ private slots:
         untold.setNoiseGrey(gain.noiseGrey());
         const ultrasound::CcaResult withNoise = told.analyze(frame.frame.grey, source.spacingMm()).cca;
         const ultrasound::CcaResult raw = untold.analyze(frame.frame.grey, source.spacingMm()).cca;
-        const double spacing = *source.spacingMm();
         const sim::RenderedFrame& truth = source.lastFrame();
-        const auto depthOf = [&](const ultrasound::LumenCandidate& c) {
-            return (static_cast<double>(c.centre.y) - truth.imageArea.y) * spacing;
-        };
         const auto why = [](const ultrasound::CcaResult& c) { return c.reason != nullptr ? c.reason : "-"; };
-        qInfo("%s at %.2f MHz, noise mean grey %.1f: CCA %d with the noise taken out (%s), %d without (%s)",
-              QTest::currentDataTag(), r.setting.frequencyMhz.value_or(13.0), gain.noiseMeanGrey(),
-              withNoise.cca ? 1 : 0, why(withNoise), raw.cca ? 1 : 0, why(raw));
-        if (gap) {
-            // No longitudinal candidate at the gap's depth, with the noise taken out or not.
-            const double gapDepthMm = s.skinMm + 9.0;
-            for (const auto& c : withNoise.candidates) {
-                QVERIFY2(!c.longitudinal || std::abs(depthOf(c) - gapDepthMm) > 3.0,
-                         "the dark gap taken for a vessel");
-            }
-        } else {
-            QVERIFY2(!raw.cca, "the raw ratio already finds it: the row tests nothing");
-            QVERIFY2(withNoise.cca, "the dim artery missed");
-            QVERIFY2(truth.showsCcaAt(depthOf(withNoise.candidates.front())), "a vessel other than the CCA");
-        }
+        qInfo("at %.2f MHz, noise mean grey %.1f: CCA %d with the noise taken out (%s), %d without (%s)",
+              r.setting.frequencyMhz.value_or(13.0), gain.noiseMeanGrey(), withNoise.cca ? 1 : 0,
+              why(withNoise), raw.cca ? 1 : 0, why(raw));
+        QVERIFY2(!raw.cca, "the raw ratio already finds it: the test shows nothing");
+        QVERIFY2(withNoise.cca, "the dim artery missed");
+        const double depthMm =
+            (static_cast<double>(withNoise.candidates.front().centre.y) - truth.imageArea.y) *
+            *source.spacingMm();
+        QVERIFY2(truth.showsCcaAt(depthMm), "a vessel other than the CCA");
     }
 
     void aPresetThatShowsTissueWellIsLeftAlone() {

@@ -280,8 +280,7 @@ BModeRenderer::BModeRenderer(ProbeSpec spec) : spec_(spec), frequencyMhz_(spec.f
 }
 
 void BModeRenderer::setFrequency(double frequencyMhz) {
-    if (!std::isfinite(frequencyMhz) || frequencyMhz < spec_.minFrequencyMhz - 1e-9 ||
-        frequencyMhz > spec_.frequencyMhz + 1e-9) {
+    if (!spec_.inBand(frequencyMhz)) {
         throw UsageError("transmit frequency outside the probe's band");
     }
     frequencyMhz_ = frequencyMhz;

@@ -44,9 +44,8 @@ bool SimUltrasoundSource::setImaging(const devices::ImagingSettings& settings) {
         (settings.frequencyMhz && !std::isfinite(*settings.frequencyMhz))) {
         throw UsageError("imaging settings must be finite");
     }
-    const ProbeSpec& p = renderer_.spec();
-    const double f = settings.frequencyMhz.value_or(p.frequencyMhz);
-    if (f < p.minFrequencyMhz - 1e-9 || f > p.frequencyMhz + 1e-9) {
+    const double f = settings.frequencyMhz.value_or(renderer_.spec().frequencyMhz);
+    if (!renderer_.spec().inBand(f)) {
         return false;  // outside the probe's band: the scanner refuses it
     }
     imaging_ = settings;

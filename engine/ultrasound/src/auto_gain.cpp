@@ -21,6 +21,11 @@ constexpr double kNoiseTailDb = 5.1;
 // Euler-Mascheroni constant, for a Rayleigh envelope R): what a lumen shows, where the noise shows at all.
 constexpr double kNoiseLogMeanDb = -2.5;
 
+// A grey level read back through the display map: its place in the dynamic range, 0 at the floor, 1 at white.
+double displayLevel(double grey, double gamma) {
+    return std::pow(std::clamp(grey, 0.0, 255.0) / 255.0, 1.0 / gamma);
+}
+
 double bandPercentile(const cv::Mat& grey, const cv::Rect& area, int y0, int y1, double q) {
     std::array<int, 256> histogram{};
     int total = 0;
@@ -68,9 +73,7 @@ AutoGainParams autoGainParamsFromConfig(const config::Config& config) {
     return p;
 }
 
-AutoGain::AutoGain(AutoGainParams params) : params_(params) {
-    restart();
-}
+AutoGain::AutoGain(AutoGainParams params) : params_(params) {}
 
 void AutoGain::restart() {
     phase_ = Phase::Waiting;
@@ -98,9 +101,7 @@ std::optional<GainSetting> AutoGain::settle() {
     // the preset shows the noise's rms level at the floor, kNoiseTailDb below the level one pixel in five of
     // it passes, the band's percentile).
     const double liftDb = setting_.gainDb + setting_.tgcDbPerCm * levels_.middleDepthMm / 10.0;
-    const double bandDb =
-        params_.dynamicRangeDb *
-        std::pow(std::clamp(levels_.middleGrey, 0.0, 255.0) / 255.0, 1.0 / params_.displayGamma);
+    const double bandDb = params_.dynamicRangeDb * displayLevel(levels_.middleGrey, params_.displayGamma);
     arteryOverNoiseDb_ = bandDb - (liftDb + kNoiseTailDb);
     if (!params_.stepFrequency || frequency_ + 1 >= frequenciesMhz_.size() ||
         arteryOverNoiseDb_ >= params_.noiseMarginDb) {
@@ -163,8 +164,7 @@ std::optional<GainSetting> AutoGain::update(const cv::Mat& grey, const FrameAnal
     // Grey back to dB below white through the display map; a clipped band reads as the floor, so the error
     // is too small and the next frames take the rest.
     const auto db = [&](double g) {
-        return params_.dynamicRangeDb *
-               (std::pow(std::clamp(g, 0.0, 255.0) / 255.0, 1.0 / params_.displayGamma) - 1.0);
+        return params_.dynamicRangeDb * (displayLevel(g, params_.displayGamma) - 1.0);
     };
     const double errUpperDb = db(params_.targetGrey) - db(levels_.upperGrey);
     const double errLowerDb = db(params_.targetGrey) - db(levels_.lowerGrey);

@@ -3,8 +3,8 @@
 // stream's analyzer (eq. 4 compares consecutive frames of one stream, so one stream has one analyzer) and the
 // partial-CCA locus tracker, which restarts whenever the sequence starts a new scan (its scan epoch). It
 // follows the vessel the sequence has identified (the cue's depth). Once the probe is on the skin it sets the
-// scanner's gain and TGC, and where the deep tissue stays at the noise its transmit frequency
-// (ultrasound::AutoGain), where the source takes them.
+// scanner's gain and TGC, and where the tissue at the artery's depths stays at the noise its transmit
+// frequency (ultrasound::AutoGain), where the source takes them.
 
 #include <cstdint>
 #include <optional>

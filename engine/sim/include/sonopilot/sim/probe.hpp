@@ -25,6 +25,10 @@ struct ProbeSpec {
     double lateralResolutionMm = 0.45;  ///< beam width at focus for a 38 mm, 13 MHz array
     double dynamicRangeDb = 60.0;
     double gelMm = 0.3;  ///< coupling gel: the face still images through a gap up to this wide
+    /// Whether a transmit frequency lies in the probe's band, minFrequencyMhz to the preset (to within 1e-9).
+    [[nodiscard]] bool inBand(double mhz) const {
+        return std::isfinite(mhz) && mhz >= minFrequencyMhz - 1e-9 && mhz <= frequencyMhz + 1e-9;
+    }
     /// Square pixels: the depth fills the frame's height, and the aperture takes the width that follows.
     [[nodiscard]] double pixelMm() const { return depthMm / height; }
     [[nodiscard]] int imageColumns() const {
