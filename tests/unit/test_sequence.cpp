@@ -396,6 +396,121 @@ private slots:
         QCOMPARE(s.seq.state(), expected);
     }
 
+    // A breath lifts the neck along the patient's anterior, here 25 degrees from the beam towards the probe's
+    // elevation: holding still, the image plane moves 2 x sin(25) = 0.85 mm across the artery; riding the
+    // contact force, the probe moves with the neck, and the plane stays on the artery.
+    void aHoldRidesTheBreath_data() {
+        QTest::addColumn<double>("gain");
+        QTest::addColumn<double>("minAcrossMm");
+        QTest::addColumn<double>("maxAcrossMm");
+        QTest::newRow("riding the breath") << SequenceParams{}.breathFollowGainMmSPerN << 0.0 << 0.15;
+        QTest::newRow("holding still") << 0.0 << 0.8 << 0.9;
+    }
+    void aHoldRidesTheBreath() {
+        QFETCH(double, gain);
+        QFETCH(double, minAcrossMm);
+        QFETCH(double, maxAcrossMm);
+        constexpr double kPi = 3.14159265358979323846;
+        constexpr double kBreathMm = 2.0;
+        constexpr double kBreathS = 4.0;
+        SequenceParams p;
+        p.breathFollowGainMmSPerN = gain;
+        Script s(p);
+        s.reachCcaSearch();
+        s.runUntil(State::Holding, 120.0, [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), State::Holding);
+        const Eigen::Isometry3d held = s.setpoint;
+        const double tilt = 25.0 * kPi / 180.0;
+        const Eigen::Vector3d anterior =
+            -std::cos(tilt) * held.linear().col(2) + std::sin(tilt) * held.linear().col(1);
+        s.seq.setPatientAnterior(anterior);
+        const double skinZ = held.translation().z() + 2.0;  // 2 N at 1 N/mm
+        const double t0 = s.t;
+        double maxAcross = 0.0;
+        for (int k = 0; k < static_cast<int>(3.0 * kBreathS / kCycleS); ++k) {
+            const double lift = 0.5 * kBreathMm * (1.0 - std::cos(2.0 * kPi * (s.t - t0) / kBreathS));
+            s.skinZ = skinZ + lift * anterior.z();
+            (void)s.cycle(k % 10 == 0 ? std::optional<ImageFeedback>(s.vesselFrame()) : std::nullopt);
+            // Across the artery, which moved with the neck: the setpoint's elevation from the held pose's.
+            const Eigen::Vector3d fromNeck = s.setpoint.translation() - held.translation() - lift * anterior;
+            maxAcross = std::max(maxAcross, std::abs(fromNeck.dot(held.linear().col(1))));
+        }
+        QCOMPARE(s.seq.state(), State::Holding);
+        QVERIFY2(maxAcross >= minAcrossMm && maxAcross <= maxAcrossMm,
+                 qPrintable(QString::number(maxAcross)));
+    }
+
+    // Held, the lumen narrows as the plane leaves the artery's axis (a head turn), where the score need not
+    // fall (an artery pitched across the image shows no specular intima): below 85% of the hold's first
+    // diameter, over a heartbeat, the search across the artery runs again; the pulse's swing does not.
+    void aNarrowedLumenSearchesTheAxisAgain_data() {
+        QTest::addColumn<double>("offsetMm");  // the artery's axis from the plane after the move, 7 mm lumen
+        QTest::addColumn<bool>("pulsing");     // the diameter swings 10% at 1 Hz
+        QTest::addColumn<State>("expected");
+        QTest::newRow("on the axis, pulsing") << 0.0 << true << State::Holding;
+        QTest::newRow("1 mm off (96%)") << 1.0 << false << State::Holding;
+        QTest::newRow("2.1 mm off (80%)") << 2.1 << false << State::IntimaSearch;
+        QTest::newRow("2.1 mm off, pulsing") << 2.1 << true << State::IntimaSearch;
+    }
+    void aNarrowedLumenSearchesTheAxisAgain() {
+        QFETCH(double, offsetMm);
+        QFETCH(bool, pulsing);
+        QFETCH(State, expected);
+        constexpr double kPi = 3.14159265358979323846;
+        Script s;
+        s.reachCcaSearch();
+        s.runUntil(State::Holding, 120.0, [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), State::Holding);
+        const double t0 = s.t;
+        const auto frame = [&](double offset) {
+            ImageFeedback f = s.arteryFrame(offset, 1.0);
+            if (pulsing) {
+                f.diameterMm *= 1.0 + 0.05 * std::sin(2.0 * kPi * (s.t - t0));
+                f.followedDiameterMm = f.diameterMm;
+            }
+            return f;
+        };
+        s.runUntil(State::IntimaSearch, 2.0, [&] { return frame(0.0); });
+        QCOMPARE(s.seq.state(), State::Holding);
+        s.runUntil(State::IntimaSearch, 3.0, [&] { return frame(offsetMm); });
+        QCOMPARE(s.seq.state(), expected);
+        if (expected == State::IntimaSearch) {
+            QVERIFY2(std::string(s.seq.lastReason()).find("narrowed") != std::string::npos,
+                     s.seq.lastReason());
+        }
+    }
+
+    // A state that runs out of time retracts, but for the intima search: the vessel under the probe showed no
+    // intima to stop on, and the CCA search goes on (within the time budget). The hold has no timeout. On
+    // these frames the intima search takes some 25 s, the states before it 12 s or less each.
+    void aTimedOutIntimaSearchSearchesOn_data() {
+        QTest::addColumn<double>("timeoutS");
+        QTest::addColumn<State>("running");
+        QTest::addColumn<State>("expected");
+        QTest::newRow("intima search, 20 s") << 20.0 << State::IntimaSearch << State::CcaSearch;
+        QTest::newRow("holding, 40 s") << 40.0 << State::Holding << State::Holding;
+    }
+    void aTimedOutIntimaSearchSearchesOn() {
+        QFETCH(double, timeoutS);
+        QFETCH(State, running);
+        QFETCH(State, expected);
+        SequenceParams p;
+        p.stateTimeoutS = timeoutS;
+        Script s(p);
+        s.reachCcaSearch();
+        s.runUntil(running, 120.0, [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), running);
+        const double from = s.t;
+        s.runUntil(expected == running ? State::Retracting : expected, timeoutS + 1.0,
+                   [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), expected);
+        if (expected == State::CcaSearch) {
+            QVERIFY2(std::abs(s.t - from - timeoutS) < 0.1, qPrintable(QString::number(s.t - from)));
+            QVERIFY2(std::string(s.seq.lastReason()).find("intima search timed out") != std::string::npos,
+                     s.seq.lastReason());
+        }
+    }
+
     // Pressed harder than a light touch at the found vessel (the skin found late, by force, under a dim
     // image), the IJV test first lifts the probe along the beam until the force is light: a vein already
     // squashed would not collapse further before the press reaches its force limit. A light touch, or a robot

@@ -110,6 +110,10 @@ void addSequenceKeys(Schema& s) {
                   "1.5 s at 20 frames/s: longer than a breath's dip, shorter than a head turn's loss)."));
     s.add(integer("sequence.lost_cca_frames", 10, 1, 200,
                   "Hold: consecutive frames without the CCA that restart the CCA search."));
+    s.add(number("sequence.breath_follow_gain_mm_s_per_n", 15.0, 0.0, 100.0,
+                 "Intima search and hold: speed along the patient's anterior per newton of contact force "
+                 "above the search's first, so that the probe rides the breath with the neck (our "
+                 "addition; 0 holds the pose still, as the seed paper does)."));
     s.add(number("sequence.max_result_age_ms", 250.0, 20.0, 2000.0,
                  "Analysis results older than this (frame to use) are not used."));
     s.add(number("sequence.stream_timeout_ms", 500.0, 50.0, 10000.0,

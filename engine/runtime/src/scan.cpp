@@ -382,6 +382,7 @@ ScanRig::ScanRig(const sim::Subject& subject, const config::Config& config, cons
     source_->followRobot(patient_);
     limiter_ = std::make_unique<motion::SafetyLimiter>(motion::Kinematics(geometry), limits_);
     pilot_ = std::make_unique<SequencePilot>(sequence::sequenceParamsFromConfig(config));
+    pilot_->setPatientAnterior(patient_->baseFromPatient().linear().col(2));
     ControlSettings control = controlSettingsFromConfig(config);
     control.realtimePriority = control.realtimePriority && realtime;  // headless, the runner steps the loop
     loop_ = std::make_unique<ControlLoop>(*robot_, *limiter_, clock, control);

@@ -6,6 +6,7 @@
 #include <cstdarg>
 #include <cstdio>
 
+#include "sonopilot/core/errors.hpp"
 #include "sonopilot/core/log.hpp"
 #include "sonopilot/motion/kinematics.hpp"
 
@@ -21,6 +22,11 @@ constexpr double kMaxReliefMm = 10.0;   // the force guard backs off at most thi
 constexpr double kReliefRelease = 0.8;  // and gives it back below this fraction of the press limit
 constexpr double kArrivedRad = 0.0005;
 constexpr double kFollowGain = 0.3;  // each frame's followed band moves the followed depth by this fraction
+// The breath follow: a breath lifts the neck 1-3 mm over 3-6 s (some 3 mm/s at most); faster than that is not
+// the breath. It goes no further than a deep breath, and gives itself back at this speed elsewhere.
+constexpr double kBreathSpeedMmS = 5.0;
+constexpr double kMaxBreathMm = 5.0;
+constexpr double kBreathReturnMmS = 2.0;
 
 }  // namespace
 
@@ -207,6 +213,7 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
             return out;
         }
         cmd_ = in.setpoint;
+        breathMm_ = 0.0;
         rejectionsAtStart_ = in.limiterRejections;
         enter(State::Contact, in.tS, "operator pressed Start");
     }
@@ -241,6 +248,8 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
     }
     if (state_ == State::Manual) {
         cmd_ = in.setpoint;
+        breathMm_ = 0.0;
+        breathForceN_.reset();
         if (!in.manual) {
             resumeFromImage(in.tS);
         }
@@ -248,7 +257,11 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
     }
     // Timeouts.
     const bool timed = state_ != State::Holding && state_ != State::Paused && state_ != State::Retracting;
-    if (timed && in.tS - stateS_ > params_.stateTimeoutS) {
+    if (timed && in.tS - stateS_ > params_.stateTimeoutS && state_ == State::IntimaSearch) {
+        // The vessel under the probe shows no intima to stop on (a vein the IJV test let through, an artery
+        // too deep or too small to score): the CCA search goes on, within the time budget. (Our choice.)
+        beginCcaSearch(in.tS, false, "intima search timed out");
+    } else if (timed && in.tS - stateS_ > params_.stateTimeoutS) {
         retractFor(in.tS, "%s timed out after %.0f s", stateName(state_), params_.stateTimeoutS);
     } else if (timed && !firstHoldS_ && in.tS - startS_ > params_.timeBudgetS) {
         retractFor(in.tS, "no hold within the %.0f s time budget", params_.timeBudgetS);
@@ -301,7 +314,47 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
         }
     }
     out.target = reliefMm_ > 0.0 ? translated(cmd_, {0.0, 0.0, -reliefMm_}) : cmd_;
+    followBreath(in);
+    if (anterior_ && breathMm_ != 0.0) {
+        out.target->pretranslate(breathMm_ * *anterior_);
+    }
     return out;
+}
+
+void ProbeSequence::setPatientAnterior(const Eigen::Vector3d& zInBase) {
+    if (!zInBase.allFinite() || zInBase.norm() < 1e-9) {
+        throw UsageError("the patient's anterior must be a finite, non-zero direction");
+    }
+    anterior_ = zInBase.normalized();
+}
+
+// Our addition (the seed paper holds the pose still). A breath lifts the neck along the patient's anterior;
+// with the probe tilted on the side of the neck, a quarter to a half of the lift crosses the image plane, and
+// a 2 mm breath moves the plane 0.5-1 mm across the artery. Holding the contact force where it was moves the
+// probe with the skin; along the anterior, the plane moves with the artery too.
+void ProbeSequence::followBreath(const SequenceInput& in) {
+    const bool follow = anterior_ && in.forceN && params_.breathFollowGainMmSPerN > 0.0 &&
+                        (state_ == State::IntimaSearch || state_ == State::Holding);
+    if (!follow) {
+        breathForceN_.reset();
+        const double step = kBreathReturnMmS * dtS_;
+        breathMm_ = breathMm_ > 0.0 ? std::max(0.0, breathMm_ - step) : std::min(0.0, breathMm_ + step);
+        return;
+    }
+    if (!breathForceN_) {
+        breathForceN_ = *in.forceN;
+    }
+    const double rate = std::clamp(params_.breathFollowGainMmSPerN * (*in.forceN - *breathForceN_),
+                                   -kBreathSpeedMmS, kBreathSpeedMmS);
+    breathMm_ = std::clamp(breathMm_ + rate * dtS_, -kMaxBreathMm, kMaxBreathMm);
+}
+
+Eigen::Isometry3d ProbeSequence::withoutBreath(const Eigen::Isometry3d& setpoint) const {
+    Eigen::Isometry3d p = setpoint;
+    if (anterior_) {
+        p.pretranslate(-breathMm_ * *anterior_);
+    }
+    return p;
 }
 
 }  // namespace sonopilot::sequence

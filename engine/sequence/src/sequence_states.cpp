@@ -52,6 +52,9 @@ constexpr std::size_t kMinHeldCurvatures = 5;  // hold: frames of chord curvatur
 // hold: aligned while the curvature's median stays above -4 k sin^2(3 deg) (k, see LumenProfile)
 constexpr double kAlignedCurvature = 4.0 * 0.75 * 0.0523 * 0.0523;
 constexpr double kMinScoreRise = 0.1;  // hold: the peak must stand this far above the floor to use it
+// hold: the lumen's median diameter over a heartbeat below this fraction of the hold's first: the plane has
+// left the axis (to 85% about 0.53 radii off it: 2.4 mm for a 9 mm lumen, 1.9 mm for a 7 mm one)
+constexpr double kNarrowedFraction = 0.85;
 constexpr double kSameVeinDepthMm =
     2.5;  // a vessel this close in depth to a rejected vein, there, is that vein      // y: scans moved on
           // towards a lumen still widening at the range's end
@@ -217,7 +220,7 @@ void ProbeSequence::runSurfacePath(const SequenceInput& in, SequenceOutput& out)
     }
 }
 
-void ProbeSequence::beginCcaSearch(double tS, bool nextAngle) {
+void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
     // A partial CCA (a wide locus of a small dark zone) seen along the path says the artery crosses it at an
     // angle: the reason for the next angle says so.
     const bool partial = nextAngle && partialSeen_;
@@ -233,8 +236,8 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle) {
     yawRad_ = yawFor(yawIndex_, params_.yawStepDeg);
     ++scanEpoch_;
     followDepthMm_.reset();
-    enter(State::CcaSearch, tS, "scanning the path at %+.0f deg (angle %d of %d)%s", yawRad_ / kDeg,
-          anglesTried_, params_.maxSearchAngles,
+    enter(State::CcaSearch, tS, "%s%sscanning the path at %+.0f deg (angle %d of %d)%s", why ? why : "",
+          why ? "; " : "", yawRad_ / kDeg, anglesTried_, params_.maxSearchAngles,
           partial ? "; a partial CCA was seen: artery and probe not parallel" : "");
     setPhase(Phase::ToStart);
 }
@@ -391,7 +394,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 if (forceReached) {
                     kLog.log(log::Level::Info, "IJV press stopped at %.1f N, %.1f mm below the skin",
                              *in.forceN, skin_->depthMm(in.setpoint.translation()));
-                    cmd_ = in.setpoint;  // no deeper than the robot already is
+                    cmd_ = withoutBreath(in.setpoint);  // no deeper than the robot already is
                 }
                 setPhase(Phase::Settle);
                 diameterCount_ = 0;
@@ -458,7 +461,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
     }
 }
 
-void ProbeSequence::beginIntimaSearch(double tS) {
+void ProbeSequence::beginIntimaSearch(double tS, bool narrowed) {
     axis_ = Axis::Y;
     recentred_ = 0;
     realigned_ = 0;
@@ -484,7 +487,10 @@ void ProbeSequence::beginIntimaSearch(double tS) {
         enter(State::IntimaSearch, tS, "CCA: diameter %.1f -> %.1f mm (%.0f%%) under the press",
               diameterBeforeMm_, ijvAfterMm_, 100.0 * ijvChange_);
     } else if (aligned) {
-        enter(State::IntimaSearch, tS, "intima score low; still aligned: searching across the artery only");
+        enter(State::IntimaSearch, tS, "%s; still aligned: searching across the artery only",
+              narrowed ? "the lumen narrowed" : "intima score low");
+    } else if (narrowed) {
+        enter(State::IntimaSearch, tS, "the lumen narrowed: searching the intima");
     } else {
         enter(State::IntimaSearch, tS, "searching the intima");
     }
@@ -537,7 +543,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     // Where the setpoint stands along this scan now: frames are placed by where it stood when they were
     // taken. The command runs ahead of the setpoint (the limiter's smoothing), and a result arrives a
     // frame's age after its frame: at the scan's speed, tenths of a millimetre.
-    const Eigen::Isometry3d rel = centre_.inverse() * in.setpoint;
+    const Eigen::Isometry3d rel = centre_.inverse() * withoutBreath(in.setpoint);
     const double placedNow = y ? rel.translation().y() : std::atan2(rel.linear()(1, 0), rel.linear()(0, 0));
     placed_[placedWrites_++ % placed_.size()] = {in.tS, placedNow};
     switch (phase_) {
@@ -689,6 +695,8 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             } else {
                 lowFrames_ = 0;
                 lostFrames_ = 0;
+                heldDiameterWrites_ = 0;
+                holdDiameterMm_.reset();
                 if (!firstHoldS_) {
                     firstHoldS_ = in.tS;
                 }
@@ -714,6 +722,21 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     if (seen && image_->chordCurvature) {
         heldCurvature_[heldCurvatureWrites_++ % heldCurvature_.size()] = *image_->chordCurvature;
     }
+    // Our addition: the chord narrows as the plane leaves the artery's axis (a head turn, a swallow), where
+    // the score need not fall: an artery pitched across the image shows no specular intima anywhere, and the
+    // far wall's plain echo scores on. Medians over about a heartbeat (the pulse is 5-10% of the diameter),
+    // against the hold's first.
+    bool narrowed = false;
+    if (seen) {
+        heldDiameter_[heldDiameterWrites_++ % heldDiameter_.size()] = image_->diameterMm;
+        if (heldDiameterWrites_ >= heldDiameter_.size()) {
+            const double now = median(heldDiameter_, heldDiameter_.size());
+            if (!holdDiameterMm_) {
+                holdDiameterMm_ = now;
+            }
+            narrowed = now < kNarrowedFraction * *holdDiameterMm_;
+        }
+    }
     // The paper's rule, hold while the score stays at or above half its maximum, on the score above its
     // floor: our score does not fall to nothing where the intima does not show (the far wall's plain echo
     // still scores; the last pass's median, mostly off the axis, is that floor), and half the raw maximum
@@ -724,8 +747,8 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     if (lostFrames_ >= params_.lostCcaFrames) {
         anglesTried_ = 0;
         beginCcaSearch(in.tS, false);
-    } else if (lowFrames_ >= params_.holdLowFrames) {
-        beginIntimaSearch(in.tS);
+    } else if (lowFrames_ >= params_.holdLowFrames || narrowed) {
+        beginIntimaSearch(in.tS, narrowed);
     }
 }
 

@@ -32,6 +32,10 @@ public:
 
     [[nodiscard]] PilotCommand cycle(const CycleView& view) override;
 
+    /// The patient frame's z in robot_base (see ProbeSequence::setPatientAnterior). Before the control loop
+    /// runs: the sequence is the control thread's.
+    void setPatientAnterior(const Eigen::Vector3d& zInBase) { sequence_.setPatientAnterior(zInBase); }
+
     /// How long a Start waits for the drives to be enabled and followed before the sequence is started anyway
     /// (and refuses, as it does on a robot that is not ready).
     static constexpr double kStartWaitS = 2.0;

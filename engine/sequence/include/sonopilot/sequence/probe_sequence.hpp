@@ -77,6 +77,10 @@ public:
 
     SequenceOutput cycle(const SequenceInput& in);
 
+    /// The patient's anterior (the patient frame's z) in robot_base, along which breathing lifts the neck:
+    /// with a contact force, the intima search and the hold follow it there (see followBreath).
+    void setPatientAnterior(const Eigen::Vector3d& zInBase);
+
     [[nodiscard]] State state() const noexcept { return state_; }
     [[nodiscard]] const std::vector<Transition>& transitions() const noexcept { return transitions_; }
     [[nodiscard]] int ijvRejections() const noexcept { return ijvRejections_; }
@@ -120,8 +124,10 @@ private:
     void retractFor(double tS, const char* format, ...) __attribute__((format(printf, 3, 4)));
     void onContactFound(double tS, SequenceOutput& out);
     bool moveToward(const Eigen::Isometry3d& goal, double mmPerS, double radPerS);
-    void beginCcaSearch(double tS, bool nextAngle);
-    void beginIntimaSearch(double tS);
+    /// `why`, where given, begins the transition's reason (it ends with the scan's angle).
+    void beginCcaSearch(double tS, bool nextAngle, const char* why = nullptr);
+    /// From the hold, `narrowed` names the cause: the lumen narrowed (else the intima score fell).
+    void beginIntimaSearch(double tS, bool narrowed = false);
     void resumeFromImage(double tS);
 
     /// Skin contact: the image's, or the force's where the robot measures one.
@@ -135,6 +141,11 @@ private:
     void runIntimaSearch(const SequenceInput& in);
     void runHolding(const SequenceInput& in);
     void runRetract(const SequenceInput& in);
+    /// Moves the breath offset along the anterior so that the contact force stays where it was when the
+    /// intima search began; elsewhere lets the offset go back to none.
+    void followBreath(const SequenceInput& in);
+    /// A setpoint with the breath offset taken out: where the state's own poses put it.
+    [[nodiscard]] Eigen::Isometry3d withoutBreath(const Eigen::Isometry3d& setpoint) const;
     /// Turns the command towards a dark edge band; returns the rotation applied about probe y (rad).
     double applyPartialContact();
     void setPhase(Phase phase);
@@ -160,9 +171,11 @@ private:
     std::optional<motion::SkinContact> skin_;
     std::optional<motion::SkinContact> skinOut_;  ///< a new contact plane for this cycle's output
     double travelMm_ = 0.0;
-    double tiltRad_ = 0.0;
-    double reliefMm_ = 0.0;  ///< the force guard's back-off along the beam  ///< partial-contact correction
-                             ///< about probe y, on top of path poses
+    double tiltRad_ = 0.0;   ///< partial-contact correction about probe y, on top of path poses
+    double reliefMm_ = 0.0;  ///< the force guard's back-off along the beam
+    std::optional<Eigen::Vector3d> anterior_;  ///< the patient's anterior in robot_base
+    double breathMm_ = 0.0;                    ///< the breath offset along it
+    std::optional<double> breathForceN_;       ///< the force the breath offset keeps
     bool startPending_ = false;
     Phase pausedPhase_ = Phase::None;
     double pausedStateS_ = 0.0;
@@ -234,6 +247,9 @@ private:
     double scoreFloor_ = 0.0;                 ///< the intima score off the axis (the last pass's median)
     std::array<double, 15> heldCurvature_{};  ///< the chord curvature of the frames held (a ring)
     std::size_t heldCurvatureWrites_ = 0;
+    std::array<double, 16> heldDiameter_{};  ///< the lumen's diameter of the frames held (a ring)
+    std::size_t heldDiameterWrites_ = 0;
+    std::optional<double> holdDiameterMm_;  ///< its median over the hold's first frames
     int lowFrames_ = 0;
     int lostFrames_ = 0;
     std::optional<double> firstHoldS_;
