@@ -438,6 +438,13 @@ private slots:
         QCOMPARE(s.seq.state(), State::Holding);
         QVERIFY2(maxAcross >= minAcrossMm && maxAcross <= maxAcrossMm,
                  qPrintable(QString::number(maxAcross)));
+        // Paused mid-breath, the pose holds: neither the follow nor its give-back moves it.
+        s.skinZ = skinZ + 0.5 * kBreathMm * anterior.z();
+        s.seq.pause(s.t);
+        const Eigen::Vector3d paused = s.setpoint.translation();
+        s.run(1.0, true);
+        QCOMPARE(s.seq.state(), State::Paused);
+        QVERIFY((s.setpoint.translation() - paused).norm() < 1e-9);
     }
 
     // Held, the lumen narrows as the plane leaves the artery's axis (a head turn), where the score need not

@@ -333,12 +333,16 @@ void ProbeSequence::setPatientAnterior(const Eigen::Vector3d& zInBase) {
 // a 2 mm breath moves the plane 0.5-1 mm across the artery. Holding the contact force where it was moves the
 // probe with the skin; along the anterior, the plane moves with the artery too.
 void ProbeSequence::followBreath(const SequenceInput& in) {
-    const bool follow = anterior_ && in.forceN && params_.breathFollowGainMmSPerN > 0.0 &&
-                        (state_ == State::IntimaSearch || state_ == State::Holding);
+    const bool usable = anterior_ && in.forceN && params_.breathFollowGainMmSPerN > 0.0;
+    const bool follow = usable && (state_ == State::IntimaSearch || state_ == State::Holding);
+    // The IJV test measures and presses where the follow left the probe: no move while it measures.
+    const bool keep = state_ == State::IjvTest || state_ == State::Paused;
     if (!follow) {
         breathForceN_.reset();
-        const double step = kBreathReturnMmS * dtS_;
-        breathMm_ = breathMm_ > 0.0 ? std::max(0.0, breathMm_ - step) : std::min(0.0, breathMm_ + step);
+        if (!keep) {
+            const double step = kBreathReturnMmS * dtS_;
+            breathMm_ = breathMm_ > 0.0 ? std::max(0.0, breathMm_ - step) : std::min(0.0, breathMm_ + step);
+        }
         return;
     }
     if (!breathForceN_) {
