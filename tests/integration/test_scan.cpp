@@ -264,18 +264,19 @@ private slots:
     // The issue's cohort tests, headless, in the default configuration (the CANopen drive simulator): every
     // run inside the safety limits (no command the limiter had to reject, the contact force under its limit),
     // and a success rate. The default cohort must reach the issue's 95%. The hard cohort's row is not the
-    // issue's 85%, which is not reached (docs/sequence.md, "Where it stands"): it guards the 13 of 30 reached
+    // issue's 85%, which is not reached (docs/sequence.md, "Where it stands"): it guards the 21 of 30 reached
     // (6 before the auto gain, 12 before the judge took the pressed tissue's depth, 13 before the IJV test
     // lifted to a light touch, 15 before the last intima pass aligned again where it saw no intima, 18
-    // before the lumen profile's dip cut went from 20% to 10%, 17 before the penetration frequency), so that
-    // a change that loses ground there fails.
+    // before the lumen profile's dip cut went from 20% to 10%, 17 before the penetration frequency, 13
+    // before the breath follow, 19 before the deeper image after a fruitless angle), so that a change that
+    // loses ground there fails.
     void cohortsAreHeldWithinTheLimits_data() {
         QTest::addColumn<bool>("hard");
         QTest::addColumn<int>("minSuccess");
         QTest::newRow("default 30, the issue's 95%") << false << 29;  // 95% of 30 is 28.5
-        // The penetration frequency and the noise out of the wall ratio took the hard 120 from 53 to 60
-        // (subjects 61-120 from 21 to 29, subjects 1-30 from 17 to 13): no room is left here.
-        QTest::newRow("hard 30, a guard at 43% (the issue asks 85%)") << true << 13;
+        // The hard 120 went from 60 to 71 with the breath follow, the narrowed-lumen check and the deeper
+        // image (subjects 1-30 from 13 to 21): no room is left here.
+        QTest::newRow("hard 30, a guard at 70% (the issue asks 85%)") << true << 21;
     }
     void cohortsAreHeldWithinTheLimits() {
         QFETCH(bool, hard);

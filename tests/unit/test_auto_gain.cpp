@@ -330,6 +330,37 @@ private slots:
         QCOMPARE(fixed.asked, 0);
         QCOMPARE(other.autoGain().phase(), ultrasound::AutoGain::Phase::Waiting);
     }
+
+    // The sequence asks for a deeper image through the cue: the stage sets it on the scanner, which keeps the
+    // frame's pixels (coarser ones, spread over the depth) and the gain it has; the preset's depth again
+    // when the cue drops it. Depths beyond the scanner's it refuses, and keeps its own.
+    void theStageSetsTheImagingDepthTheSequenceAsks() {
+        sim::Subject s;
+        s.ccaDepthMm = 38.0;  // the far wall 41.5 mm deep, below the preset's 40 mm image
+        runtime::AnalysisStage stage;
+        sim::SimUltrasoundSource scanner(s);
+        scanner.setProbePose(sim::probeOverCca(s, 0.0, -2.0));
+        const double presetMm = sim::ProbeSpec{}.depthMm;
+        const auto pixelMm = [&] { return scanner.spacingMm().value_or(0.0); };
+        const auto run = [&](std::optional<double> depthMm) {
+            int seen = 0;
+            for (int i = 0; i < 10; ++i) {
+                const auto f = stage.process(scanner.next(), scanner, 0.05 * i, {.imagingDepthMm = depthMm});
+                seen += f.vessel && std::abs(f.depthMm - scanner.lastFrame().ccaDepthMm) < 2.0 ? 1 : 0;
+            }
+            return seen;
+        };
+        QCOMPARE(run(std::nullopt), 0);
+        QCOMPARE(pixelMm(), presetMm / 480.0);
+        const int seenDeep = run(50.0);
+        QCOMPARE(pixelMm(), 50.0 / 480.0);
+        QCOMPARE(scanner.imaging().depthMm.value_or(0.0), 50.0);
+        QVERIFY2(seenDeep >= 8, qPrintable(QString::number(seenDeep)));
+        (void)run(std::nullopt);
+        QCOMPARE(pixelMm(), presetMm / 480.0);
+        QVERIFY(!scanner.setImaging({.depthMm = 80.0}));
+        QCOMPARE(pixelMm(), presetMm / 480.0);
+    }
 };
 
 QTEST_GUILESS_MAIN(TestAutoGain)

@@ -347,16 +347,24 @@ private slots:
         QCOMPARE(p.holdLowFrames, 30);
     }
 
-    void theNextSearchAngleSaysWhetherAPartialCcaWasSeen_data() {
+    // An angle's scan without the CCA: the next angle says whether a partial CCA was seen, and the scanner is
+    // asked to image deeper (where configured), in case the artery lies at the bottom of the image or below.
+    void theNextSearchAngleSaysWhyAndImagesDeeper_data() {
         QTest::addColumn<bool>("partial");
-        QTest::newRow("a partial CCA along the path") << true;
-        QTest::newRow("nothing along the path") << false;
+        QTest::addColumn<double>("deepMm");  // sequence.deep_search_depth_mm
+        QTest::newRow("a partial CCA along the path") << true << SequenceParams{}.deepSearchDepthMm;
+        QTest::newRow("nothing along the path") << false << 50.0;
+        QTest::newRow("nothing, the preset's depth kept") << false << 0.0;
     }
-    void theNextSearchAngleSaysWhetherAPartialCcaWasSeen() {
+    void theNextSearchAngleSaysWhyAndImagesDeeper() {
         QFETCH(bool, partial);
-        Script s;
+        QFETCH(double, deepMm);
+        SequenceParams p;
+        p.deepSearchDepthMm = deepMm;
+        Script s(p);
         s.reachCcaSearch();
         QCOMPARE(s.seq.state(), State::CcaSearch);
+        QVERIFY(!s.seq.imagingDepthMm());
         const std::uint32_t firstScan = s.seq.scanEpoch();
         // The first angle's scan: tissue, no vessel, and (or not) the analysis' partial-CCA locus.
         for (int k = 0; k < 60 * 200 && s.seq.scanEpoch() == firstScan; ++k) {
@@ -373,6 +381,13 @@ private slots:
         const std::string reason = s.seq.lastReason();
         QVERIFY2(reason.find("angle 2 of") != std::string::npos, reason.c_str());
         QCOMPARE(reason.find("partial CCA") != std::string::npos, partial);
+        QCOMPARE(s.seq.imagingDepthMm().value_or(0.0), deepMm);
+        // A new run starts at the preset's depth.
+        s.seq.stop(s.t);
+        s.run(5.0, true);
+        s.seq.start(s.t);
+        (void)s.cycle();
+        QVERIFY(!s.seq.imagingDepthMm());
     }
 
     // Held, only the identified vessel counts: another lumen under the probe at another depth (the IJV a head

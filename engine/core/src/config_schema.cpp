@@ -73,6 +73,11 @@ void addSequenceKeys(Schema& s) {
     s.add(number("sequence.search_yaw_step_deg", 10.0, 1.0, 20.0,
                  "CCA search: step between search angles about the beam (0, +step, -step, ...)."));
     s.add(integer("sequence.max_search_angles", 5, 1, 9, "CCA search: angles tried before giving up."));
+    s.add(
+        number("sequence.deep_search_depth_mm", 50.0, 0.0, 100.0,
+               "CCA search: after an angle without the CCA, the scanner is asked to image this deep for the "
+               "rest of the run, in case the artery lies at the bottom of the preset's depth or below it "
+               "(our addition; 0 keeps the preset's depth)."));
     s.add(number("sequence.ijv_press_mm", 7.0, 1.0, 9.0,
                  "IJV test: press until the face is this far below the skin (paper: 7 mm)."));
     s.add(

@@ -24,6 +24,19 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
     const auto before = gain_.phase();
     const std::optional<double> frequencyBefore = gain_.setting().frequencyMhz;
     const int framesBefore = gain_.framesUsed();
+    std::optional<devices::ImagingSettings> settings;
+    if (cue.imagingDepthMm != depthMm_) {
+        const auto& g = gain_.setting();
+        settings = devices::ImagingSettings{
+            .gainDb = g.gainDb, .tgcDbPerCm = g.tgcDbPerCm, .frequencyMhz = g.frequencyMhz};
+        if (cue.imagingDepthMm) {
+            kLog.log(log::Level::Info, "imaging depth %.0f mm, at the sequence's request",
+                     *cue.imagingDepthMm);
+        } else {
+            kLog.log(log::Level::Info, "imaging depth back to the preset's, at the sequence's request");
+        }
+        depthMm_ = cue.imagingDepthMm;
+    }
     if (const auto setting = gain_.update(frame.frame.grey, *last_)) {
         if (setting->frequencyMhz != frequencyBefore) {
             const auto& b = gain_.lastLevels();
@@ -34,13 +47,17 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
                      b.middleGrey, b.middleDepthMm, gain_.arteryBandOverNoiseDb(), framesBefore,
                      setting->frequencyMhz.value_or(0.0));
         }
-        if (source.setImaging({.gainDb = setting->gainDb,
-                               .tgcDbPerCm = setting->tgcDbPerCm,
-                               .frequencyMhz = setting->frequencyMhz})) {
+        settings = devices::ImagingSettings{.gainDb = setting->gainDb,
+                                            .tgcDbPerCm = setting->tgcDbPerCm,
+                                            .frequencyMhz = setting->frequencyMhz};
+    }
+    if (settings) {
+        settings->depthMm = depthMm_;
+        if (source.setImaging(*settings)) {
             analyzer_.setNoiseGrey(gain_.noiseGrey());
             analyzer_.setNoiseMeanGrey(gain_.noiseMeanGrey());
         } else {
-            kLog.log(log::Level::Warn, "the B-mode source refused gain, TGC or frequency settings");
+            kLog.log(log::Level::Warn, "the B-mode source refused gain, TGC, frequency or depth settings");
         }
     }
     if (before != gain_.phase() && gain_.phase() == ultrasound::AutoGain::Phase::Settled) {

@@ -50,6 +50,7 @@ PilotCommand SequencePilot::cycle(const CycleView& view) {
     epoch_.store(sequence_.scanEpoch(), std::memory_order_relaxed);
     followDepthMm_.store(sequence_.followDepthMm().value_or(-1.0), std::memory_order_relaxed);
     avoidDepthMm_.store(sequence_.avoidDepthMm().value_or(-1.0), std::memory_order_relaxed);
+    imagingDepthMm_.store(sequence_.imagingDepthMm().value_or(-1.0), std::memory_order_relaxed);
     const int state = static_cast<int>(sequence_.state());
     if (state_.load(std::memory_order_relaxed) != state) {
         state_.store(state, std::memory_order_release);
@@ -68,6 +69,9 @@ sequence::AnalysisCue SequencePilot::cue() const noexcept {
     }
     if (const double depth = avoidDepthMm_.load(std::memory_order_relaxed); depth >= 0.0) {
         c.avoidDepthMm = depth;
+    }
+    if (const double depth = imagingDepthMm_.load(std::memory_order_relaxed); depth >= 0.0) {
+        c.imagingDepthMm = depth;
     }
     return c;
 }

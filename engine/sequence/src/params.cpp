@@ -22,6 +22,7 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.scanSpeedMmS = n("sequence.scan_speed_mm_s");
     p.yawStepDeg = n("sequence.search_yaw_step_deg");
     p.maxSearchAngles = i("sequence.max_search_angles");
+    p.deepSearchDepthMm = n("sequence.deep_search_depth_mm");
     p.ijvPressMm = n("sequence.ijv_press_mm");
     p.maxPressForceN = n("sequence.max_press_force_n");
     p.contactForceN = n("sequence.contact_force_n");

@@ -214,6 +214,7 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
         }
         cmd_ = in.setpoint;
         breathMm_ = 0.0;
+        imagingDepthMm_.reset();
         rejectionsAtStart_ = in.limiterRejections;
         enter(State::Contact, in.tS, "operator pressed Start");
     }
@@ -249,6 +250,7 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
     if (state_ == State::Manual) {
         cmd_ = in.setpoint;
         breathMm_ = 0.0;
+        imagingDepthMm_.reset();
         breathForceN_.reset();
         if (!in.manual) {
             resumeFromImage(in.tS);

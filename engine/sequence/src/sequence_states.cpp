@@ -228,6 +228,12 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
     if (nextAngle) {
         ++yawIndex_;
         scanDirection_ = -scanDirection_;  // scan back along the path at the new angle
+        // A search angle without the CCA: the artery may lie at the bottom of the preset's depth or below
+        // it (the far wall of an 8 mm artery 37 mm deep is outside a 40 mm image); the next angles image
+        // deeper, at coarser pixels. (Our addition: the paper's image is fixed.)
+        if (params_.deepSearchDepthMm > 0.0) {
+            imagingDepthMm_ = params_.deepSearchDepthMm;
+        }
     }
     if (++anglesTried_ > params_.maxSearchAngles) {
         retractFor(tS, "no clear CCA section at %d search angles", params_.maxSearchAngles);

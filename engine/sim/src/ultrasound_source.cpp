@@ -5,10 +5,16 @@
 #include "sonopilot/core/errors.hpp"
 
 namespace sonopilot::sim {
+namespace {
+// The virtual scanner's depths: a linear array's presets run from some 20 mm (thyroid, superficial) to 60 mm.
+constexpr double kMinDepthMm = 20.0;
+constexpr double kMaxDepthMm = 60.0;
+}  // namespace
 
 SimUltrasoundSource::SimUltrasoundSource(Subject subject, double fps, ProbeSpec spec, Clock* clock)
     : subject_(std::move(subject)),
       fps_(fps > 0.0 ? fps : 20.0),
+      preset_(spec),
       renderer_(spec),
       pose_(probeOverCca(subject_, 0.0, 0.0)),
       clock_(clock) {}
@@ -41,12 +47,19 @@ std::vector<double> SimUltrasoundSource::frequenciesMhz() const {
 
 bool SimUltrasoundSource::setImaging(const devices::ImagingSettings& settings) {
     if (!std::isfinite(settings.gainDb) || !std::isfinite(settings.tgcDbPerCm) ||
-        (settings.frequencyMhz && !std::isfinite(*settings.frequencyMhz))) {
+        (settings.frequencyMhz && !std::isfinite(*settings.frequencyMhz)) ||
+        (settings.depthMm && !std::isfinite(*settings.depthMm))) {
         throw UsageError("imaging settings must be finite");
     }
     const double f = settings.frequencyMhz.value_or(renderer_.spec().frequencyMhz);
-    if (!renderer_.spec().inBand(f)) {
-        return false;  // outside the probe's band: the scanner refuses it
+    const double depth = settings.depthMm.value_or(preset_.depthMm);
+    if (!renderer_.spec().inBand(f) || depth < kMinDepthMm || depth > kMaxDepthMm) {
+        return false;  // outside the probe's band or the scanner's depths: it refuses them
+    }
+    if (depth != renderer_.spec().depthMm) {
+        ProbeSpec spec = renderer_.spec();
+        spec.depthMm = depth;  // the frame keeps its pixels: they grow with the depth
+        renderer_ = BModeRenderer(spec);
     }
     imaging_ = settings;
     renderer_.setReceiveGain(settings.gainDb, settings.tgcDbPerCm);

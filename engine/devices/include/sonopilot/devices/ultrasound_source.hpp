@@ -20,6 +20,8 @@ struct ImagingSettings {
     double tgcDbPerCm = 0.0;  ///< added to the preset's TGC, dB per cm of depth
     /// Transmit centre frequency, MHz; none: the preset's (the first of frequenciesMhz()).
     std::optional<double> frequencyMhz;
+    /// Imaging depth, mm (the image's height); none: the preset's.
+    std::optional<double> depthMm;
 };
 
 class UltrasoundSource {

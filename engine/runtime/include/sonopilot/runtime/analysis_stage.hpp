@@ -42,6 +42,7 @@ private:
     std::uint32_t epoch_ = 0;
     const ultrasound::FrameAnalysis* last_ = nullptr;
     std::uint64_t corrupt_ = 0;
+    std::optional<double> depthMm_;  // the imaging depth set on the source; none: its preset's
     bool frequenciesAsked_ = false;  // the source's frequencies handed to the auto gain
 };
 

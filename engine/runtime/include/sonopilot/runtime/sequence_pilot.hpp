@@ -57,8 +57,9 @@ private:
     LatestValue<Request> commands_;
     std::uint64_t commandSerial_ = 0;  // the commanding thread's
     std::atomic<std::uint32_t> epoch_{0};
-    std::atomic<double> followDepthMm_{-1.0};  ///< negative: no vessel followed
-    std::atomic<double> avoidDepthMm_{-1.0};   ///< negative: none
+    std::atomic<double> followDepthMm_{-1.0};   ///< negative: no vessel followed
+    std::atomic<double> avoidDepthMm_{-1.0};    ///< negative: none
+    std::atomic<double> imagingDepthMm_{-1.0};  ///< negative: the preset's
     std::atomic<int> state_{0};
     std::optional<sequence::ImageFeedback> newest_;
     std::optional<double> startRequestedS_;  ///< a Start waiting for the robot

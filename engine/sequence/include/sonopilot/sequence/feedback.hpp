@@ -19,6 +19,8 @@ struct AnalysisCue {
     /// The depth of the last vein the IJV test rejected: the analysis passes over it where another vessel
     /// shows.
     std::optional<double> avoidDepthMm;
+    /// The imaging depth the sequence asks of the scanner (mm); none: the preset's.
+    std::optional<double> imagingDepthMm;
 };
 
 struct ImageFeedback {

@@ -25,6 +25,7 @@ struct SequenceParams {
     double scanSpeedMmS = 3.0;
     double yawStepDeg = 10.0;  ///< further search angles: +step, -step, +2 step, ...
     int maxSearchAngles = 5;
+    double deepSearchDepthMm = 50.0;  ///< imaging depth after an angle without the CCA (0: the preset's)
     // IJV test
     double ijvPressMm = 7.0;
     double maxPressForceN = 9.0;  ///< no harder: the IJV press stops here, and every state backs off above it

@@ -94,6 +94,8 @@ public:
     [[nodiscard]] std::optional<double> followDepthMm() const noexcept { return followDepthMm_; }
     /// The depth of the last rejected vein, which the analysis passes over while searching.
     [[nodiscard]] std::optional<double> avoidDepthMm() const noexcept { return avoidDepthMm_; }
+    /// The imaging depth the sequence asks of the scanner; none: the preset's.
+    [[nodiscard]] std::optional<double> imagingDepthMm() const noexcept { return imagingDepthMm_; }
     /// Why the sequence left its last state (the newest transition's reason).
     [[nodiscard]] const char* lastReason() const noexcept;
 
@@ -176,6 +178,7 @@ private:
     std::optional<Eigen::Vector3d> anterior_;  ///< the patient's anterior in robot_base
     double breathMm_ = 0.0;                    ///< the breath offset along it
     std::optional<double> breathForceN_;       ///< the force the breath offset keeps
+    std::optional<double> imagingDepthMm_;
     bool startPending_ = false;
     Phase pausedPhase_ = Phase::None;
     double pausedStateS_ = 0.0;

@@ -46,6 +46,7 @@ public:
 private:
     Subject subject_;
     double fps_;
+    ProbeSpec preset_;  ///< the probe as constructed: its depth is the preset's
     BModeRenderer renderer_;
     ProbePose pose_;
     std::shared_ptr<VirtualPatient> patient_;
