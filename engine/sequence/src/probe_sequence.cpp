@@ -250,7 +250,6 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
     if (state_ == State::Manual) {
         cmd_ = in.setpoint;
         breathMm_ = 0.0;
-        imagingDepthMm_.reset();
         breathForceN_.reset();
         if (!in.manual) {
             resumeFromImage(in.tS);
@@ -259,12 +258,15 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
     }
     // Timeouts.
     const bool timed = state_ != State::Holding && state_ != State::Paused && state_ != State::Retracting;
-    if (timed && in.tS - stateS_ > params_.stateTimeoutS && state_ == State::IntimaSearch) {
-        // The vessel under the probe shows no intima to stop on (a vein the IJV test let through, an artery
-        // too deep or too small to score): the CCA search goes on, within the time budget. (Our choice.)
-        beginCcaSearch(in.tS, false, "intima search timed out");
-    } else if (timed && in.tS - stateS_ > params_.stateTimeoutS) {
-        retractFor(in.tS, "%s timed out after %.0f s", stateName(state_), params_.stateTimeoutS);
+    if (timed && in.tS - stateS_ > params_.stateTimeoutS) {
+        if (state_ == State::IntimaSearch) {
+            // The vessel under the probe shows no intima to stop on (a vein the IJV test let through, an
+            // artery too deep or too small to score): the CCA search goes on, within the time budget. (Our
+            // choice.)
+            beginCcaSearch(in.tS, false, "intima search timed out");
+        } else {
+            retractFor(in.tS, "%s timed out after %.0f s", stateName(state_), params_.stateTimeoutS);
+        }
     } else if (timed && !firstHoldS_ && in.tS - startS_ > params_.timeBudgetS) {
         retractFor(in.tS, "no hold within the %.0f s time budget", params_.timeBudgetS);
     }
@@ -335,8 +337,8 @@ void ProbeSequence::setPatientAnterior(const Eigen::Vector3d& zInBase) {
 // a 2 mm breath moves the plane 0.5-1 mm across the artery. Holding the contact force where it was moves the
 // probe with the skin; along the anterior, the plane moves with the artery too.
 void ProbeSequence::followBreath(const SequenceInput& in) {
-    const bool usable = anterior_ && in.forceN && params_.breathFollowGainMmSPerN > 0.0;
-    const bool follow = usable && (state_ == State::IntimaSearch || state_ == State::Holding);
+    const bool follow = anterior_ && in.forceN && params_.breathFollowGainMmSPerN > 0.0 &&
+                        (state_ == State::IntimaSearch || state_ == State::Holding);
     // The IJV test measures and presses where the follow left the probe: no move while it measures.
     const bool keep = state_ == State::IjvTest || state_ == State::Paused;
     if (!follow) {

@@ -55,9 +55,7 @@ constexpr double kMinScoreRise = 0.1;  // hold: the peak must stand this far abo
 // hold: the lumen's median diameter over a heartbeat below this fraction of the hold's first: the plane has
 // left the axis (to 85% about 0.53 radii off it: 2.4 mm for a 9 mm lumen, 1.9 mm for a 7 mm one)
 constexpr double kNarrowedFraction = 0.85;
-constexpr double kSameVeinDepthMm =
-    2.5;  // a vessel this close in depth to a rejected vein, there, is that vein      // y: scans moved on
-          // towards a lumen still widening at the range's end
+constexpr double kSameVeinDepthMm = 2.5;  // a vessel this close in depth to a rejected vein, there, is it
 
 LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score) {
     return f.vessel ? LumenProfile::Sample{.pos = pos,
