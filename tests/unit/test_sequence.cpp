@@ -152,6 +152,11 @@ struct Script {
             run(0.5, false);
         }
     }
+    // On to a hold on a clear 7 mm artery 15 mm deep, which shows wherever the probe scans.
+    void reachHolding() {
+        reachCcaSearch();
+        runUntil(State::Holding, 120.0, [&] { return vesselFrame(); });
+    }
 };
 
 }  // namespace
@@ -411,6 +416,78 @@ private slots:
         QCOMPARE(s.seq.state(), expected);
     }
 
+    // Held, the followed depth tracks the artery (the press, the breath), and only the artery: with it out
+    // of the plane a moment, the band nearest its depth is another (a dark layer below it), which must not
+    // pull the depth off it (it did, millimetres, and the artery back in the plane was lost).
+    void theHoldFollowsOnlyTheArterysDepth_data() {
+        QTest::addColumn<double>("bandMm");  // the band nearest the followed depth, from the artery's 15 mm
+        QTest::addColumn<bool>("isVessel");  // it is the vessel the frame shows
+        QTest::addColumn<double>("minMovedMm");  // the followed depth moves this far towards it...
+        QTest::addColumn<double>("maxMovedMm");  // ...and no further
+        QTest::newRow("the artery, 1 mm deeper") << 1.0 << true << 0.5 << 1.0;
+        QTest::newRow("another band, 3 mm deeper") << 3.0 << false << 0.0 << 0.0;
+    }
+    void theHoldFollowsOnlyTheArterysDepth() {
+        QFETCH(double, bandMm);
+        QFETCH(bool, isVessel);
+        QFETCH(double, minMovedMm);
+        QFETCH(double, maxMovedMm);
+        Script s;
+        s.reachHolding();
+        QCOMPARE(s.seq.state(), State::Holding);
+        QVERIFY(s.seq.followDepthMm());
+        const double before = *s.seq.followDepthMm();
+        s.runUntil(State::CcaSearch, 0.4, [&] {  // 8 frames, fewer than lose the artery
+            ImageFeedback f = s.vesselFrame(before + bandMm);
+            f.followedIsVessel = isVessel;
+            return f;
+        });
+        QCOMPARE(s.seq.state(), State::Holding);
+        const double moved = *s.seq.followDepthMm() - before;
+        QVERIFY2(moved >= minMovedMm - 1e-9 && moved <= maxMovedMm + 1e-9,
+                 qPrintable(QString::number(moved)));
+    }
+
+    // The artery lost from the hold moved (a head turn carries it round the neck by millimetres), either way
+    // along the path: the held angle's path is scanned both ways before the next angle. Here the artery lies
+    // behind the hold, where the search that follows the loss does not go first.
+    void aLostHoldScansThePathBothWays_data() {
+        QTest::addColumn<bool>("behind");  // the artery shows 3 mm behind the hold; else nowhere
+        QTest::addColumn<State>("expected");
+        QTest::addColumn<QString>("after");  // the reason of the transition after the way back
+        QTest::newRow("the artery behind the hold") << true << State::IjvTest << "clear longitudinal section";
+        QTest::newRow("no artery either way") << false << State::CcaSearch << "angle 2 of";
+    }
+    void aLostHoldScansThePathBothWays() {
+        QFETCH(bool, behind);
+        QFETCH(State, expected);
+        QFETCH(QString, after);
+        Script s;
+        s.reachHolding();
+        QCOMPARE(s.seq.state(), State::Holding);
+        const Eigen::Isometry3d held = s.setpoint;
+        s.runUntil(State::CcaSearch, 3.0, [&] { return s.image(true); });  // the artery is lost
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        const auto scanningBack = [&] { return std::string(s.seq.lastReason()).find("scanning back"); };
+        double wentMm = 0.0;
+        for (int k = 0; k < static_cast<int>(30.0 / kCycleS) && scanningBack() == std::string::npos; ++k) {
+            (void)s.cycle(k % 10 == 0 ? std::optional<ImageFeedback>(s.image(true)) : std::nullopt);
+            wentMm = std::abs(s.acrossFromMm(held)) > std::abs(wentMm) ? s.acrossFromMm(held) : wentMm;
+        }
+        QVERIFY2(scanningBack() != std::string::npos, s.seq.lastReason());
+        QVERIFY2(std::string(s.seq.lastReason()).find("angle 1 of") != std::string::npos, s.seq.lastReason());
+        const double arteryMm = wentMm > 0.0 ? -3.0 : 3.0;
+        const std::size_t back = s.seq.transitions().size();
+        for (int k = 0; k < static_cast<int>(30.0 / kCycleS) && s.seq.transitions().size() == back; ++k) {
+            const bool there = behind && std::abs(s.acrossFromMm(held) - arteryMm) < 1.5;
+            (void)s.cycle(k % 10 == 0 ? std::optional<ImageFeedback>(there ? s.vesselFrame() : s.image(true))
+                                      : std::nullopt);
+        }
+        QCOMPARE(s.seq.state(), expected);
+        QVERIFY2(std::string(s.seq.lastReason()).find(after.toStdString()) != std::string::npos,
+                 s.seq.lastReason());
+    }
+
     // A breath lifts the neck along the patient's anterior, here 25 degrees from the beam towards the probe's
     // elevation: holding still, the image plane moves 2 x sin(25) = 0.85 mm across the artery; riding the
     // contact force, the probe moves with the neck, and the plane stays on the artery.
@@ -431,8 +508,7 @@ private slots:
         SequenceParams p;
         p.breathFollowGainMmSPerN = gain;
         Script s(p);
-        s.reachCcaSearch();
-        s.runUntil(State::Holding, 120.0, [&] { return s.vesselFrame(); });
+        s.reachHolding();
         QCOMPARE(s.seq.state(), State::Holding);
         const Eigen::Isometry3d held = s.setpoint;
         const double tilt = 25.0 * kPi / 180.0;
@@ -462,42 +538,70 @@ private slots:
         QVERIFY((s.setpoint.translation() - paused).norm() < 1e-9);
     }
 
-    // Held, the lumen narrows as the plane leaves the artery's axis (a head turn), where the score need not
-    // fall (an artery pitched across the image shows no specular intima): below 85% of the hold's first
-    // diameter, over a heartbeat, the search across the artery runs again; the pulse's swing does not.
-    void aNarrowedLumenSearchesTheAxisAgain_data() {
+    // Held, the plane leaves the artery's axis (a head turn, a shift along the neck over an artery at an
+    // angle to it), where the score need not fall (an artery pitched across the image shows no specular
+    // intima), and the search across the artery runs again: where the lumen narrows below 85% of the hold's
+    // first diameter, over a heartbeat (the pulse's swing does not), or where its depth in the image moves
+    // by more than sequence.hold_moved_depth_mm within a second (the breath, ridden, and a slow drift do
+    // not).
+    void theHoldSearchesAgainWhenThePlaneLeavesTheAxis_data() {
         QTest::addColumn<double>("offsetMm");  // the artery's axis from the plane after the move, 7 mm lumen
         QTest::addColumn<bool>("pulsing");     // the diameter swings 10% at 1 Hz
+        QTest::addColumn<double>("depthMm");   // the lumen's depth in the image moves this far...
+        QTest::addColumn<double>("overS");     // ...over this time (smoothly)
+        QTest::addColumn<double>("movedMm");   // sequence.hold_moved_depth_mm
         QTest::addColumn<State>("expected");
-        QTest::newRow("on the axis, pulsing") << 0.0 << true << State::Holding;
-        QTest::newRow("1 mm off (96%)") << 1.0 << false << State::Holding;
-        QTest::newRow("2.1 mm off (80%)") << 2.1 << false << State::IntimaSearch;
-        QTest::newRow("2.1 mm off, pulsing") << 2.1 << true << State::IntimaSearch;
+        QTest::addColumn<QString>("why");
+        const double moved = SequenceParams{}.holdMovedDepthMm;
+        QTest::newRow("on the axis, pulsing") << 0.0 << true << 0.0 << 1.0 << moved << State::Holding << "";
+        QTest::newRow("1 mm off (96%)") << 1.0 << false << 0.0 << 1.0 << moved << State::Holding << "";
+        QTest::newRow("2.1 mm off (80%)")
+            << 2.1 << false << 0.0 << 1.0 << moved << State::IntimaSearch << "narrowed";
+        QTest::newRow("2.1 mm off, pulsing")
+            << 2.1 << true << 0.0 << 1.0 << moved << State::IntimaSearch << "narrowed";
+        QTest::newRow("1 mm shallower in 0.5 s")
+            << 0.0 << true << -1.0 << 0.5 << moved << State::IntimaSearch << "moved";
+        QTest::newRow("0.7 mm deeper in 0.5 s")
+            << 0.0 << false << 0.7 << 0.5 << moved << State::IntimaSearch << "moved";
+        QTest::newRow("0.3 mm deeper in 0.5 s") << 0.0 << true << 0.3 << 0.5 << moved << State::Holding << "";
+        QTest::newRow("1 mm drifting over 5 s")
+            << 0.0 << false << 1.0 << 5.0 << moved << State::Holding << "";
+        QTest::newRow("1 mm in 0.5 s, the check off")
+            << 0.0 << false << 1.0 << 0.5 << 0.0 << State::Holding << "";
     }
-    void aNarrowedLumenSearchesTheAxisAgain() {
+    void theHoldSearchesAgainWhenThePlaneLeavesTheAxis() {
         QFETCH(double, offsetMm);
         QFETCH(bool, pulsing);
+        QFETCH(double, depthMm);
+        QFETCH(double, overS);
+        QFETCH(double, movedMm);
         QFETCH(State, expected);
+        QFETCH(QString, why);
         constexpr double kPi = 3.14159265358979323846;
-        Script s;
-        s.reachCcaSearch();
-        s.runUntil(State::Holding, 120.0, [&] { return s.vesselFrame(); });
+        SequenceParams p;
+        p.holdMovedDepthMm = movedMm;
+        Script s(p);
+        s.reachHolding();
         QCOMPARE(s.seq.state(), State::Holding);
         const double t0 = s.t;
-        const auto frame = [&](double offset) {
+        const auto frame = [&](double offset, double shiftFromS) {
             ImageFeedback f = s.arteryFrame(offset, 1.0);
             if (pulsing) {
                 f.diameterMm *= 1.0 + 0.05 * std::sin(2.0 * kPi * (s.t - t0));
                 f.followedDiameterMm = f.diameterMm;
             }
+            const double k = std::clamp((s.t - shiftFromS) / overS, 0.0, 1.0);
+            f.depthMm += depthMm * k * k * (3.0 - 2.0 * k);
+            f.followedDepthMm = f.depthMm;
             return f;
         };
-        s.runUntil(State::IntimaSearch, 2.0, [&] { return frame(0.0); });
+        s.runUntil(State::IntimaSearch, 2.0, [&] { return frame(0.0, 1e9); });
         QCOMPARE(s.seq.state(), State::Holding);
-        s.runUntil(State::IntimaSearch, 3.0, [&] { return frame(offsetMm); });
+        const double from = s.t;
+        s.runUntil(State::IntimaSearch, 4.0, [&] { return frame(offsetMm, from); });
         QCOMPARE(s.seq.state(), expected);
         if (expected == State::IntimaSearch) {
-            QVERIFY2(std::string(s.seq.lastReason()).find("narrowed") != std::string::npos,
+            QVERIFY2(std::string(s.seq.lastReason()).find(why.toStdString()) != std::string::npos,
                      s.seq.lastReason());
         }
     }

@@ -119,6 +119,10 @@ void addSequenceKeys(Schema& s) {
                  "Intima search and hold: speed along the patient's anterior per newton of contact force "
                  "above the search's first, so that the probe rides the breath with the neck (our "
                  "addition; 0 holds the pose still, as the seed paper does)."));
+    s.add(number("sequence.hold_moved_depth_mm", 0.5, 0.0, 5.0,
+                 "Hold: the followed lumen's depth in the image moving this far within a second says the "
+                 "patient moved (a head turn, a shift): the intima search runs again (our addition; 0: "
+                 "off)."));
     s.add(number("sequence.max_result_age_ms", 250.0, 20.0, 2000.0,
                  "Analysis results older than this (frame to use) are not used."));
     s.add(number("sequence.stream_timeout_ms", 500.0, 50.0, 10000.0,

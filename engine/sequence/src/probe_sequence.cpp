@@ -121,6 +121,7 @@ void ProbeSequence::start(double tS) {
     pausedFrom_ = State::Idle;
     yawIndex_ = 0;
     yawRad_ = 0.0;
+    scanBack_ = false;
     stateS_ = tS;
     startPending_ = true;
 }
@@ -200,8 +201,13 @@ SequenceOutput ProbeSequence::cycle(const SequenceInput& in) {
             image_ = in.image;
             newest_ = in.image;
             lastUsableS_ = in.tS;
-            // The followed vessel moves with the press and the breath: track its depth.
-            if (followDepthMm_ && image_->followedDiameterMm) {
+            // The followed vessel moves with the press and the breath: track its depth. Across the artery
+            // (the intima search) and in the hold, only from frames that show it: with the artery out of
+            // the plane, the band nearest its depth is another (a vessel's edge, a dark layer below), and
+            // following that one drifted the depth millimetres off, so that the artery, back in the plane,
+            // was no longer the one followed and the hold lost at once.
+            const bool across = state_ == State::IntimaSearch || state_ == State::Holding;
+            if (followDepthMm_ && image_->followedDiameterMm && (image_->followedIsVessel || !across)) {
                 *followDepthMm_ += kFollowGain * (image_->followedDepthMm - *followDepthMm_);
             }
         }

@@ -224,6 +224,7 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
     const bool partial = nextAngle && partialSeen_;
     partialSeen_ = false;
     if (nextAngle) {
+        scanBack_ = false;
         ++yawIndex_;
         scanDirection_ = -scanDirection_;  // scan back along the path at the new angle
         // A search angle without the CCA: the artery may lie at the bottom of the preset's depth or below
@@ -325,7 +326,15 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
         }
         return;
     }
-    if (pathS_ == endS) {
+    if (pathS_ == endS && scanBack_) {
+        // Lost from the hold, the artery moved (a head turn carries it round the neck by millimetres), either
+        // way along the path: this angle, the held one, is scanned back before the next. (Our addition.)
+        scanBack_ = false;
+        scanDirection_ = -scanDirection_;
+        enter(State::CcaSearch, in.tS,
+              "the lost CCA is not this way along the path: scanning back at %+.0f deg (angle %d of %d)",
+              yawRad_ / kDeg, anglesTried_, params_.maxSearchAngles);
+    } else if (pathS_ == endS) {
         // Nothing clear along the path at this angle. A wide locus of a small dark zone (a partial CCA) says
         // the artery was crossed at an angle: either way, the next search angle.
         beginCcaSearch(in.tS, true);
@@ -465,7 +474,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
     }
 }
 
-void ProbeSequence::beginIntimaSearch(double tS, bool narrowed) {
+void ProbeSequence::beginIntimaSearch(double tS, const char* why) {
     axis_ = Axis::Y;
     recentred_ = 0;
     realigned_ = 0;
@@ -492,9 +501,9 @@ void ProbeSequence::beginIntimaSearch(double tS, bool narrowed) {
               diameterBeforeMm_, ijvAfterMm_, 100.0 * ijvChange_);
     } else if (aligned) {
         enter(State::IntimaSearch, tS, "%s; still aligned: searching across the artery only",
-              narrowed ? "the lumen narrowed" : "intima score low");
-    } else if (narrowed) {
-        enter(State::IntimaSearch, tS, "the lumen narrowed: searching the intima");
+              why != nullptr ? why : "intima score low");
+    } else if (why != nullptr) {
+        enter(State::IntimaSearch, tS, "%s: searching the intima", why);
     } else {
         enter(State::IntimaSearch, tS, "searching the intima");
     }
@@ -700,6 +709,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 lowFrames_ = 0;
                 lostFrames_ = 0;
                 heldDiameterWrites_ = 0;
+                heldDepthWrites_ = 0;
                 holdDiameterMm_.reset();
                 if (!firstHoldS_) {
                     firstHoldS_ = in.tS;
@@ -731,6 +741,7 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     // far wall's plain echo scores on. Medians over about a heartbeat (the pulse is 5-10% of the diameter),
     // against the hold's first.
     bool narrowed = false;
+    bool moved = false;
     if (seen) {
         heldDiameter_[heldDiameterWrites_++ % heldDiameter_.size()] = image_->diameterMm;
         if (heldDiameterWrites_ >= heldDiameter_.size()) {
@@ -740,6 +751,13 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
             }
             narrowed = now < kNarrowedFraction * *holdDiameterMm_;
         }
+        // Also ours: the patient moved (a head turn, a shift along the neck over an artery at an angle to
+        // it) when the lumen's depth in the image moves within a second while the probe rides the breath;
+        // the plane can then lie a millimetre off the axis with score and width unchanged. Medians of the
+        // ring's newest and oldest frames, against speckle and the pulse.
+        heldDepth_[heldDepthWrites_++ % heldDepth_.size()] = image_->depthMm;
+        moved = params_.holdMovedDepthMm > 0.0 && heldDepthWrites_ >= heldDepth_.size() &&
+                std::abs(heldDepthShiftMm()) > params_.holdMovedDepthMm;
     }
     // The paper's rule, hold while the score stays at or above half its maximum, on the score above its
     // floor: our score does not fall to nothing where the intima does not show (the far wall's plain echo
@@ -751,9 +769,24 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     if (lostFrames_ >= params_.lostCcaFrames) {
         anglesTried_ = 0;
         beginCcaSearch(in.tS, false);
-    } else if (lowFrames_ >= params_.holdLowFrames || narrowed) {
-        beginIntimaSearch(in.tS, narrowed);
+        scanBack_ = true;
+    } else if (lowFrames_ >= params_.holdLowFrames || narrowed || moved) {
+        beginIntimaSearch(in.tS, narrowed ? "the lumen narrowed"
+                                 : moved  ? "the artery moved in the image"
+                                          : nullptr);
     }
+}
+
+double ProbeSequence::heldDepthShiftMm() const {
+    constexpr std::size_t kEnd = 6;  // frames at each end of the ring
+    std::array<double, kEnd> oldest{};
+    std::array<double, kEnd> newest{};
+    const std::size_t n = heldDepth_.size();
+    for (std::size_t i = 0; i < kEnd; ++i) {
+        oldest[i] = heldDepth_[(heldDepthWrites_ + i) % n];
+        newest[i] = heldDepth_[(heldDepthWrites_ + n - kEnd + i) % n];
+    }
+    return median(newest, kEnd) - median(oldest, kEnd);
 }
 
 void ProbeSequence::runRetract(const SequenceInput& in) {

@@ -129,7 +129,9 @@ private:
     /// `why`, where given, begins the transition's reason (it ends with the scan's angle).
     void beginCcaSearch(double tS, bool nextAngle, const char* why = nullptr);
     /// From the hold, `narrowed` names the cause: the lumen narrowed (else the intima score fell).
-    void beginIntimaSearch(double tS, bool narrowed = false);
+    /// From the IJV test, a hand-back, or the hold (`why` the hold left: the score low, the lumen narrowed,
+    /// the patient moved).
+    void beginIntimaSearch(double tS, const char* why = nullptr);
     void resumeFromImage(double tS);
 
     /// Skin contact: the image's, or the force's where the robot measures one.
@@ -199,6 +201,7 @@ private:
     double scanDirection_ = -1.0;  ///< along the path parameter
     int yawIndex_ = 0;
     int anglesTried_ = 0;
+    bool scanBack_ = false;  ///< after a lost hold: the path is scanned both ways before the next angle
     double yawRad_ = 0.0;
     std::uint32_t scanEpoch_ = 0;
     /// Rejected IJVs: the path parameter span over which each was seen crossing it, and its depth. A vessel
@@ -253,6 +256,10 @@ private:
     std::array<double, 16> heldDiameter_{};  ///< the lumen's diameter of the frames held (a ring)
     std::size_t heldDiameterWrites_ = 0;
     std::optional<double> holdDiameterMm_;  ///< its median over the hold's first frames
+    std::array<double, 26> heldDepth_{};    ///< the followed lumen's depth in the frames held (a ring)
+    std::size_t heldDepthWrites_ = 0;
+    /// The median depth of the ring's newest frames less that of its oldest (a full ring), mm.
+    [[nodiscard]] double heldDepthShiftMm() const;
     int lowFrames_ = 0;
     int lostFrames_ = 0;
     std::optional<double> firstHoldS_;
