@@ -128,9 +128,8 @@ private:
     bool moveToward(const Eigen::Isometry3d& goal, double mmPerS, double radPerS);
     /// `why`, where given, begins the transition's reason (it ends with the scan's angle).
     void beginCcaSearch(double tS, bool nextAngle, const char* why = nullptr);
-    /// From the hold, `narrowed` names the cause: the lumen narrowed (else the intima score fell).
-    /// From the IJV test, a hand-back, or the hold (`why` the hold left: the score low, the lumen narrowed,
-    /// the patient moved).
+    /// From the IJV test, a hand-back, or the hold; `why` names the hold's cause where it was not the intima
+    /// score falling (the lumen narrowed, the artery moved in the image).
     void beginIntimaSearch(double tS, const char* why = nullptr);
     void resumeFromImage(double tS);
 
