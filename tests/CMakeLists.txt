@@ -56,4 +56,7 @@ sonopilot_test(test_sim_plant SOURCES unit/test_sim_plant.cpp LIBS Sonopilot::Ru
 sonopilot_test(test_sequence SOURCES unit/test_sequence.cpp LIBS Sonopilot::Sequence LABELS unit engine)
 sonopilot_test(test_auto_gain SOURCES unit/test_auto_gain.cpp LIBS Sonopilot::Runtime LABELS unit engine)
 sonopilot_test(test_scan SOURCES integration/test_scan.cpp LIBS Sonopilot::Runtime LABELS integration)
+# Its cohort rows run 30 closed-loop scans each: the hard 30 takes 150 s on a slow 2-core VM, and over QtTest's
+# 300 s default per function when the machine is shared; the limit is there to catch a hang, not to time them.
+set_tests_properties(test_scan PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen;QTEST_FUNCTION_TIMEOUT=900000")
 sonopilot_test(test_joystick SOURCES unit/test_joystick.cpp LIBS Sonopilot::Runtime SDL2::SDL2 LABELS unit engine)
