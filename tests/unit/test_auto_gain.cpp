@@ -312,17 +312,31 @@ private slots:
         QCOMPARE(source.imaging().gainDb, 0.0);
     }
 
+    // The stage sets the scanner's gain; a depth the sequence asks that the scanner refuses (beyond its
+    // 60 mm) leaves its own depth, and the gain's settings still apply. A fixed source is left alone.
+    void theStageSetsTheScannerAndLeavesAFixedSourceAlone_data() {
+        QTest::addColumn<double>("askedDepthMm");  // < 0: none asked
+        QTest::newRow("no depth asked") << -1.0;
+        QTest::newRow("a depth the scanner refuses") << 80.0;
+    }
     void theStageSetsTheScannerAndLeavesAFixedSourceAlone() {
+        QFETCH(double, askedDepthMm);
         sim::Subject s;
         s.gainDb = -12.0;
         runtime::AnalysisStage stage;
         sim::SimUltrasoundSource scanner(s);
         scanner.setProbePose(sim::probeOverCca(s, 0.0, -2.0));
         FixedGainSource fixed(s);
-        for (int i = 0; i < 20; ++i) {
-            (void)stage.process(scanner.next(), scanner, 0.05 * i, {});
+        sequence::AnalysisCue cue;
+        if (askedDepthMm >= 0.0) {
+            cue.imagingDepthMm = askedDepthMm;
         }
-        QVERIFY(scanner.imaging().gainDb > 6.0);
+        for (int i = 0; i < 20; ++i) {
+            (void)stage.process(scanner.next(), scanner, 0.05 * i, cue);
+        }
+        QVERIFY2(scanner.imaging().gainDb > 6.0, qPrintable(QString::number(scanner.imaging().gainDb)));
+        QVERIFY(!scanner.imaging().depthMm);
+        QCOMPARE(scanner.spacingMm().value_or(0.0), sim::ProbeSpec{}.depthMm / 480.0);
         runtime::AnalysisStage other;
         for (int i = 0; i < 20; ++i) {
             (void)other.process(fixed.next(), fixed, 0.05 * i, {});

@@ -24,18 +24,22 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
     const auto before = gain_.phase();
     const std::optional<double> frequencyBefore = gain_.setting().frequencyMhz;
     const int framesBefore = gain_.framesUsed();
+    // A depth the sequence asks is set once, with the gain the scanner has; the gain's later settings carry
+    // the depth the scanner took. A scanner that refuses the depth keeps its own, and the gain still applies.
     std::optional<devices::ImagingSettings> settings;
-    if (cue.imagingDepthMm != depthMm_) {
+    if (cue.imagingDepthMm != askedDepthMm_) {
+        askedDepthMm_ = cue.imagingDepthMm;
         const auto& g = gain_.setting();
-        settings = devices::ImagingSettings{
-            .gainDb = g.gainDb, .tgcDbPerCm = g.tgcDbPerCm, .frequencyMhz = g.frequencyMhz};
+        settings = devices::ImagingSettings{.gainDb = g.gainDb,
+                                            .tgcDbPerCm = g.tgcDbPerCm,
+                                            .frequencyMhz = g.frequencyMhz,
+                                            .depthMm = cue.imagingDepthMm};
         if (cue.imagingDepthMm) {
             kLog.log(log::Level::Info, "imaging depth %.0f mm, at the sequence's request",
                      *cue.imagingDepthMm);
         } else {
             kLog.log(log::Level::Info, "imaging depth back to the preset's, at the sequence's request");
         }
-        depthMm_ = cue.imagingDepthMm;
     }
     if (const auto setting = gain_.update(frame.frame.grey, *last_)) {
         if (setting->frequencyMhz != frequencyBefore) {
@@ -49,15 +53,22 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
         }
         settings = devices::ImagingSettings{.gainDb = setting->gainDb,
                                             .tgcDbPerCm = setting->tgcDbPerCm,
-                                            .frequencyMhz = setting->frequencyMhz};
+                                            .frequencyMhz = setting->frequencyMhz,
+                                            .depthMm = settings ? settings->depthMm : depthMm_};
     }
     if (settings) {
-        settings->depthMm = depthMm_;
-        if (source.setImaging(*settings)) {
+        bool taken = source.setImaging(*settings);
+        if (!taken && settings->depthMm != depthMm_) {
+            kLog.log(log::Level::Warn, "the B-mode source refused the imaging depth asked: keeping its own");
+            settings->depthMm = depthMm_;
+            taken = source.setImaging(*settings);
+        }
+        if (taken) {
+            depthMm_ = settings->depthMm;
             analyzer_.setNoiseGrey(gain_.noiseGrey());
             analyzer_.setNoiseMeanGrey(gain_.noiseMeanGrey());
         } else {
-            kLog.log(log::Level::Warn, "the B-mode source refused gain, TGC, frequency or depth settings");
+            kLog.log(log::Level::Warn, "the B-mode source refused gain, TGC or frequency settings");
         }
     }
     if (before != gain_.phase() && gain_.phase() == ultrasound::AutoGain::Phase::Settled) {

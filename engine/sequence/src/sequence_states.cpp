@@ -708,8 +708,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             } else {
                 lowFrames_ = 0;
                 lostFrames_ = 0;
-                heldDiameterWrites_ = 0;
-                heldDepthWrites_ = 0;
+                heldFrames_ = 0;
                 holdDiameterMm_.reset();
                 if (!firstHoldS_) {
                     firstHoldS_ = in.tS;
@@ -743,8 +742,10 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     bool narrowed = false;
     bool moved = false;
     if (seen) {
-        heldDiameter_[heldDiameterWrites_++ % heldDiameter_.size()] = image_->diameterMm;
-        if (heldDiameterWrites_ >= heldDiameter_.size()) {
+        heldDiameter_[heldFrames_ % heldDiameter_.size()] = image_->diameterMm;
+        heldDepth_[heldFrames_ % heldDepth_.size()] = image_->depthMm;
+        ++heldFrames_;
+        if (heldFrames_ >= heldDiameter_.size()) {
             const double now = median(heldDiameter_, heldDiameter_.size());
             if (!holdDiameterMm_) {
                 holdDiameterMm_ = now;
@@ -755,8 +756,7 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
         // it) when the lumen's depth in the image moves within a second while the probe rides the breath;
         // the plane can then lie a millimetre off the axis with score and width unchanged. Medians of the
         // ring's newest and oldest frames, against speckle and the pulse.
-        heldDepth_[heldDepthWrites_++ % heldDepth_.size()] = image_->depthMm;
-        moved = params_.holdMovedDepthMm > 0.0 && heldDepthWrites_ >= heldDepth_.size() &&
+        moved = params_.holdMovedDepthMm > 0.0 && heldFrames_ >= heldDepth_.size() &&
                 std::abs(heldDepthShiftMm()) > params_.holdMovedDepthMm;
     }
     // The paper's rule, hold while the score stays at or above half its maximum, on the score above its
@@ -783,8 +783,8 @@ double ProbeSequence::heldDepthShiftMm() const {
     std::array<double, kEnd> newest{};
     const std::size_t n = heldDepth_.size();
     for (std::size_t i = 0; i < kEnd; ++i) {
-        oldest[i] = heldDepth_[(heldDepthWrites_ + i) % n];
-        newest[i] = heldDepth_[(heldDepthWrites_ + n - kEnd + i) % n];
+        oldest[i] = heldDepth_[(heldFrames_ + i) % n];
+        newest[i] = heldDepth_[(heldFrames_ + n - kEnd + i) % n];
     }
     return median(newest, kEnd) - median(oldest, kEnd);
 }

@@ -42,8 +42,9 @@ private:
     std::uint32_t epoch_ = 0;
     const ultrasound::FrameAnalysis* last_ = nullptr;
     std::uint64_t corrupt_ = 0;
-    std::optional<double> depthMm_;  // the imaging depth set on the source; none: its preset's
-    bool frequenciesAsked_ = false;  // the source's frequencies handed to the auto gain
+    std::optional<double> askedDepthMm_;  // the imaging depth the sequence last asked; none: the preset's
+    std::optional<double> depthMm_;       // the one the source took; none: its preset's
+    bool frequenciesAsked_ = false;       // the source's frequencies handed to the auto gain
 };
 
 }  // namespace sonopilot::runtime

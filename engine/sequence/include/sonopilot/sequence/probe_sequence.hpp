@@ -252,11 +252,10 @@ private:
     double scoreFloor_ = 0.0;                 ///< the intima score off the axis (the last pass's median)
     std::array<double, 15> heldCurvature_{};  ///< the chord curvature of the frames held (a ring)
     std::size_t heldCurvatureWrites_ = 0;
+    std::size_t heldFrames_ = 0;  ///< frames of the followed lumen in this hold: both rings' writes
     std::array<double, 16> heldDiameter_{};  ///< the lumen's diameter of the frames held (a ring)
-    std::size_t heldDiameterWrites_ = 0;
-    std::optional<double> holdDiameterMm_;  ///< its median over the hold's first frames
-    std::array<double, 26> heldDepth_{};    ///< the followed lumen's depth in the frames held (a ring)
-    std::size_t heldDepthWrites_ = 0;
+    std::optional<double> holdDiameterMm_;   ///< its median over the hold's first frames
+    std::array<double, 26> heldDepth_{};     ///< the lumen's depth in the frames held (a ring)
     /// The median depth of the ring's newest frames less that of its oldest (a full ring), mm.
     [[nodiscard]] double heldDepthShiftMm() const;
     int lowFrames_ = 0;
