@@ -43,7 +43,7 @@ sonopilot_test(test_ultrasound_alloc SOURCES unit/test_ultrasound_alloc.cpp
   LIBS Sonopilot::Ultrasound sonopilot_test_support LABELS unit engine)
 sonopilot_test(test_sim_subject SOURCES unit/test_sim_subject.cpp LIBS Sonopilot::Sim LABELS unit engine)
 sonopilot_test(test_sim_bmode SOURCES unit/test_sim_bmode.cpp
-  LIBS Sonopilot::Sim Sonopilot::Ultrasound opencv_imgcodecs LABELS unit engine)
+  LIBS Sonopilot::Sim Sonopilot::Ultrasound opencv_imgproc opencv_imgcodecs LABELS unit engine)
 sonopilot_test(test_sim_tissue SOURCES unit/test_sim_tissue.cpp LIBS Sonopilot::Sim LABELS unit engine)
 sonopilot_test(test_sim_rgbd SOURCES unit/test_sim_rgbd.cpp
   LIBS Sonopilot::Sim opencv_imgcodecs nlohmann_json::nlohmann_json LABELS unit engine)

@@ -1,5 +1,5 @@
 sonopilot_engine_library(sim Sim
-  SOURCES src/subject.cpp src/cohort.cpp src/probe.cpp src/anatomy.cpp src/bmode.cpp src/tissue_contact.cpp src/rgbd.cpp src/ultrasound_source.cpp src/virtual_patient.cpp
+  SOURCES src/subject.cpp src/cohort.cpp src/probe.cpp src/anatomy.cpp src/bmode.cpp src/point_spread.cpp src/tissue_contact.cpp src/rgbd.cpp src/ultrasound_source.cpp src/virtual_patient.cpp
   PUBLIC_DEPS Sonopilot::Core Sonopilot::Devices Sonopilot::Motion nlohmann_json::nlohmann_json Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
 target_include_directories(sonopilot_sim PUBLIC ${OpenCV_INCLUDE_DIRS})

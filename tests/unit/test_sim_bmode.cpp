@@ -5,11 +5,13 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "sonopilot/core/errors.hpp"
 #include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/bmode.hpp"
 #include "sonopilot/sim/cohort.hpp"
+#include "sonopilot/sim/point_spread.hpp"
 #include "sonopilot/sim/ultrasound_source.hpp"
 #include "sonopilot/ultrasound/analyzer.hpp"
 
@@ -324,6 +326,58 @@ private slots:
         QVERIFY_THROWS_EXCEPTION(UsageError, renderer.setFrequency(5.0));  // below the band
         QVERIFY_THROWS_EXCEPTION(UsageError, renderer.setFrequency(15.0));
         QCOMPARE(renderer.frequencyMhz(), frequencyMhz);  // a refused setting changes nothing
+    }
+
+    // The renderer's own blur is OpenCV's separable filter with reflected borders, along the beams and across
+    // them: a random complex field through both, written beam by beam and read row by row; for the preset's
+    // kernels, the widest ones (7.5 MHz), and a field barely wider than its lateral kernel.
+    void thePointSpreadIsOpenCvsSeparableBlur_data() {
+        QTest::addColumn<int>("axialTaps");
+        QTest::addColumn<int>("lateralTaps");
+        QTest::addColumn<int>("beams");
+        QTest::addColumn<int>("samples");
+        QTest::newRow("preset") << 7 << 11 << 456 << 480;
+        QTest::newRow("7.5 MHz") << 11 << 19 << 456 << 480;
+        QTest::newRow("small field") << 5 << 7 << 4 << 21;
+    }
+    void thePointSpreadIsOpenCvsSeparableBlur() {
+        QFETCH(int, axialTaps);
+        QFETCH(int, lateralTaps);
+        QFETCH(int, beams);
+        QFETCH(int, samples);
+        cv::Mat field(beams, samples, CV_32FC2);  // a row per beam, as the renderer writes it
+        cv::randn(field, 0.0, 1.0);
+        const auto kernel = [](int taps) {
+            const cv::Mat k = cv::getGaussianKernel(taps, taps / 4.0, CV_32F) * 1.3;
+            return std::vector<float>(k.begin<float>(), k.end<float>());
+        };
+        cv::Mat expected;
+        cv::sepFilter2D(field, expected, CV_32F, cv::Mat(kernel(axialTaps)), cv::Mat(kernel(lateralTaps)),
+                        cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT_101);
+        expected = expected.t();  // a row per image row
+        detail::PointSpread psf;
+        psf.configure(kernel(axialTaps), kernel(lateralTaps), beams, samples);
+        for (int b = beams - 1; b >= 0; --b) {  // in any order
+            std::copy_n(field.ptr<float>(b), 2 * samples, psf.beamField());
+            psf.takeBeam(b);
+        }
+        double worst = 0.0;
+        for (int v = 0; v < samples; ++v) {
+            const cv::Mat row(1, beams, CV_32FC2, const_cast<float*>(psf.row(v)));
+            worst = std::max(worst, cv::norm(row, expected.row(v), cv::NORM_INF));
+        }
+        QVERIFY2(worst < 1e-5, qPrintable(QString::number(worst)));
+        // Beams without echo blur to zeros, whatever was written before.
+        for (int b = 0; b < beams; ++b) {
+            psf.clearBeam(b);
+        }
+        QCOMPARE(
+            cv::norm(cv::Mat(1, beams, CV_32FC2, const_cast<float*>(psf.row(samples - 1))), cv::NORM_INF),
+            0.0);
+        QVERIFY_THROWS_EXCEPTION(UsageError, psf.takeBeam(beams));
+        QVERIFY_THROWS_EXCEPTION(UsageError, (void)psf.row(-1));
+        QVERIFY_THROWS_EXCEPTION(UsageError, psf.configure(kernel(4), kernel(3), beams, samples));
+        QVERIFY_THROWS_EXCEPTION(UsageError, psf.configure(kernel(3), kernel(2 * beams + 1), beams, samples));
     }
 
     void renderingIsDeterministic() {

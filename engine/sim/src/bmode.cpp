@@ -293,11 +293,12 @@ void BModeRenderer::setFrequency(double frequencyMhz) {
     const double stretch = spec_.frequencyMhz / frequencyMhz;
     const auto gaussian = [scale = std::sqrt(stretch)](double sigmaPx) {
         const int half = std::max(1, static_cast<int>(std::ceil(2.0 * sigmaPx)));
-        cv::Mat k = cv::getGaussianKernel(2 * half + 1, sigmaPx, CV_32F);
-        return cv::Mat(k * scale);
+        const cv::Mat k = cv::getGaussianKernel(2 * half + 1, sigmaPx, CV_32F) * scale;
+        return std::vector<float>(k.begin<float>(), k.end<float>());
     };
-    axialKernel_ = gaussian(stretch * spec_.axialResolutionMm / (2.355 * spec_.pixelMm()));
-    lateralKernel_ = gaussian(stretch * spec_.lateralResolutionMm / (2.355 * spec_.pixelMm()));
+    psf_.configure(gaussian(stretch * spec_.axialResolutionMm / (2.355 * spec_.pixelMm())),
+                   gaussian(stretch * spec_.lateralResolutionMm / (2.355 * spec_.pixelMm())),
+                   spec_.imageColumns(), spec_.height);
     diffuseScale_ = static_cast<float>(std::pow(frequencyMhz / spec_.frequencyMhz, kBackscatterExponent));
 }
 
@@ -307,7 +308,6 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const int h = spec_.height;
     const double dx = spec_.pixelMm();
     const double dz = spec_.pixelMm();
-    field_.create(w, h, CV_32FC2);  // transposed: one row per beam line, so each beam is written contiguously
     if (frame_.grey.rows != h || frame_.grey.cols != spec_.width) {
         // The frame outside the image area is the scanner's black; every frame writes only the area.
         frame_.grey = cv::Mat::zeros(h, spec_.width, CV_8UC1);
@@ -410,9 +410,8 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         const double lateral = (col + 0.5 - 0.5 * w) * dx;
         const Eigen::Vector3d face = faceCentre + xAxis * lateral;
         const double faceDepth = skinDepthMm(skin, face);
-        auto* out = field_.ptr<cv::Vec2f>(col);
         if (faceDepth < -spec_.gelMm) {  // air under this element: nothing but the probe's own noise
-            std::fill(out, out + h, cv::Vec2f(0.0F, 0.0F));
+            psf_.clearBeam(col);
             continue;
         }
         ++contactColumns;
@@ -558,28 +557,19 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                                                face.z() * invCell + kCellOffset};
         const std::array<double, 3> cellStep{zAxis.x() * invCell, zAxis.y() * invCell, zAxis.z() * invCell};
         scatterBeam(beamDepth_.data(), beamAmp_.data(), beamSpec_.data(), h, cellOrigin.data(),
-                    cellStep.data(), seed,
-                    reinterpret_cast<float*>(out));  // NOLINT: a CV_32FC2 row is interleaved floats
+                    cellStep.data(), seed, psf_.beamField());
+        psf_.takeBeam(col);  // the axial pulse, while the beam is in the cache
     }
     frame_.contactFraction = static_cast<double>(contactColumns) / w;
-    if (contactColumns == 0) {
-        blurred_.create(h, w, CV_32FC2);  // nothing but the probe's own noise: the blur of zero is zero
-        blurred_.setTo(cv::Scalar::all(0.0));
-    } else {
-        // The point-spread function: axial pulse and lateral beam, both Gaussian (FWHM = the resolutions).
-        cv::sepFilter2D(field_, transposed_, CV_32F, axialKernel_, lateralKernel_, cv::Point(-1, -1), 0.0,
-                        cv::BORDER_REFLECT_101);
-        cv::transpose(transposed_, blurred_);
-    }
-    // Envelope with the probe's electronic noise (fresh every frame: each row starts at a random place in the
-    // noise table), then log compression.
+    // The lateral beam a row at a time, then the envelope with the probe's electronic noise (fresh every
+    // frame: each row starts at a random place in the noise table), then log compression.
     std::uint64_t noiseState = mix(static_cast<std::uint64_t>(std::llround(tS * 1e4)) + s.seed) | 1U;
     const float noise = static_cast<float>(kWhiteAmplitude * std::pow(10.0, -spec_.dynamicRangeDb / 20.0));
     for (int v = 0; v < h; ++v) {
         const std::size_t start = (xorshift(noiseState) >> 16U) % kNoiseEntries;
         auto* env = frame_.envelope.ptr<float>(v) + area.x;
-        envelopeRow(reinterpret_cast<const float*>(blurred_.ptr<cv::Vec2f>(v)),  // NOLINT: interleaved floats
-                    noise_.data() + 2 * start, noise * receiveGain_[static_cast<std::size_t>(v)], w, env);
+        envelopeRow(psf_.row(v), noise_.data() + 2 * start, noise * receiveGain_[static_cast<std::size_t>(v)],
+                    w, env);
         greyRow(env, logLut_.data(), lutFirst_, lutLast_, w, frame_.grey.ptr<unsigned char>(v) + area.x);
     }
     return frame_;

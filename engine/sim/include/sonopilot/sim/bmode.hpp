@@ -14,6 +14,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "sonopilot/sim/anatomy.hpp"
+#include "sonopilot/sim/point_spread.hpp"
 #include "sonopilot/sim/probe.hpp"
 
 namespace sonopilot::sim {
@@ -73,11 +74,7 @@ private:
     double receiveGainDb_ = 0.0;
     double receiveTgcDbPerCm_ = 0.0;
     RenderedFrame frame_;
-    cv::Mat field_;       // CV_32FC2 complex scatterer field, transposed (a row per beam line)
-    cv::Mat transposed_;  // after the point-spread function, still transposed
-    cv::Mat blurred_;     // after the point-spread function
-    cv::Mat axialKernel_;
-    cv::Mat lateralKernel_;
+    detail::PointSpread psf_;  // the complex field, written a beam at a time and blurred
     std::vector<float> rowGain_;
     std::vector<float> receiveGain_;  // per row: the receive gain set on the scanner, for the noise
 
