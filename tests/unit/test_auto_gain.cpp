@@ -199,6 +199,58 @@ private slots:
         }
     }
 
+    // When a search angle found no artery and the sequence images deeper, the analysis stage asks the auto
+    // gain for a lower frequency where the deep band lay near the noise at the settled one: the artery's band
+    // (what the first step tests) may show well while a deep artery's far wall is in the noise.
+    void aDeepSearchStepsTheFrequencyDownWhereTheDeepBandIsAtTheNoise_data() {
+        QTest::addColumn<double>("attenuation");
+        QTest::addColumn<double>("deepMarginDb");
+        QTest::addColumn<bool>("expectStep");
+        QTest::newRow("attenuation 1.05: the deep band at the noise") << 1.05 << 3.0 << true;
+        QTest::newRow("attenuation 1.05, the deep test off") << 1.05 << 0.0 << false;
+        QTest::newRow("the built-in subject: the deep band shows") << 0.65 << 3.0 << false;
+    }
+    void aDeepSearchStepsTheFrequencyDownWhereTheDeepBandIsAtTheNoise() {
+        QFETCH(double, attenuation);
+        QFETCH(double, deepMarginDb);
+        QFETCH(bool, expectStep);
+        sim::Subject s;
+        s.attenuationDbCmMhz = attenuation;
+        s.ccaDepthMm = 30.0;
+        ultrasound::AutoGainParams p;
+        p.deepNoiseMarginDb = deepMarginDb;
+        runtime::AnalysisStage stage({}, p);
+        sim::SimUltrasoundSource scanner(s);
+        scanner.setProbePose(sim::probeOverCca(s, 0.0, -2.0));
+        const auto run = [&](std::optional<double> depthMm, int frames) {
+            for (int i = 0;
+                 i < frames && (depthMm || stage.autoGain().phase() != ultrasound::AutoGain::Phase::Settled);
+                 ++i) {
+                (void)stage.process(scanner.next(), scanner, 0.05 * i, {.imagingDepthMm = depthMm});
+            }
+        };
+        run(std::nullopt, 4 * p.maxFrames);
+        const auto& gain = stage.autoGain();
+        QCOMPARE(gain.phase(), ultrasound::AutoGain::Phase::Settled);
+        const double artery = gain.arteryBandOverNoiseDb();
+        const double deep = gain.lowerBandOverNoiseDb();
+        qInfo("%s: at %.2f MHz the artery's band %.1f dB over the noise, the deep band %.1f dB",
+              QTest::currentDataTag(), gain.setting().frequencyMhz.value_or(13.0), artery, deep);
+        QVERIFY(artery >= p.noiseMarginDb);  // the first step left the preset's frequency
+        QVERIFY(!gain.setting().frequencyMhz);
+        run(50.0, 1);  // the deep search asks its image
+        QCOMPARE(scanner.imaging().depthMm.value_or(0.0), 50.0);
+        QCOMPARE(scanner.imaging().frequencyMhz.has_value(), expectStep);
+        QCOMPARE(deep<3.0, attenuation> 0.9);  // the rows test what they say
+        if (expectStep) {
+            QVERIFY(*scanner.imaging().frequencyMhz < sim::ProbeSpec{}.frequencyMhz);
+            run(50.0, 4 * p.maxFrames);
+            QCOMPARE(gain.phase(), ultrasound::AutoGain::Phase::Settled);
+            QVERIFY2(gain.lowerBandOverNoiseDb() > deep + 1.0,
+                     qPrintable(QString::number(gain.lowerBandOverNoiseDb())));
+        }
+    }
+
     // Where the gain lifted the receiver's noise into the image, a lumen shows the noise, not black: the
     // analysis takes the noise's mean out of the wall-to-lumen ratio, so that a dim subject's artery, walls
     // well above the noise, is still a vessel. (A dark gap in such an image, 6 or 9 mm deep, showed only as

@@ -352,8 +352,9 @@ private slots:
         QCOMPARE(p.holdLowFrames, 30);
     }
 
-    // An angle's scan without the CCA: the next angle says whether a partial CCA was seen, and the scanner is
-    // asked to image deeper (where configured), in case the artery lies at the bottom of the image or below.
+    // An angle's scan without the CCA: the next scan says whether a partial CCA was seen, and the scanner is
+    // asked to image deeper (where configured), in case the artery lies at the bottom of the image or below;
+    // with the deeper image the same angle is scanned once more before the next.
     void theNextSearchAngleSaysWhyAndImagesDeeper_data() {
         QTest::addColumn<bool>("partial");
         QTest::addColumn<double>("deepMm");  // sequence.deep_search_depth_mm
@@ -370,21 +371,35 @@ private slots:
         s.reachCcaSearch();
         QCOMPARE(s.seq.state(), State::CcaSearch);
         QVERIFY(!s.seq.imagingDepthMm());
-        const std::uint32_t firstScan = s.seq.scanEpoch();
-        // The first angle's scan: tissue, no vessel, and (or not) the analysis' partial-CCA locus.
-        for (int k = 0; k < 60 * 200 && s.seq.scanEpoch() == firstScan; ++k) {
-            std::optional<ImageFeedback> f;
-            if (k % 10 == 0) {
-                f = s.image(true);
-                f->partialCca = partial;
-                f->scanEpoch = s.seq.scanEpoch();
+        // A scan along the path: tissue, no vessel, and (or not) the analysis' partial-CCA locus.
+        // Returns the scan that follows (an epoch), in the search; nullopt otherwise.
+        const auto scanWithoutTheCca = [&]() -> std::optional<std::uint32_t> {
+            const std::uint32_t scan = s.seq.scanEpoch();
+            for (int k = 0; k < 60 * 200 && s.seq.scanEpoch() == scan; ++k) {
+                std::optional<ImageFeedback> f;
+                if (k % 10 == 0) {
+                    f = s.image(true);
+                    f->partialCca = partial;
+                    f->scanEpoch = s.seq.scanEpoch();
+                }
+                (void)s.cycle(f);
             }
-            (void)s.cycle(f);
+            if (s.seq.state() != State::CcaSearch || s.seq.scanEpoch() == scan) {
+                return std::nullopt;
+            }
+            return s.seq.scanEpoch();
+        };
+        QVERIFY(scanWithoutTheCca());
+        std::string reason = s.seq.lastReason();
+        QCOMPARE(s.seq.imagingDepthMm().value_or(0.0), deepMm);
+        if (deepMm > 0.0) {
+            QVERIFY2(reason.find("again at -0 deg with the image 50 mm deep") != std::string::npos,
+                     reason.c_str());
+            QCOMPARE(reason.find("partial CCA") != std::string::npos, partial);
+            QVERIFY(scanWithoutTheCca());
+            reason = s.seq.lastReason();
         }
-        QCOMPARE(s.seq.state(), State::CcaSearch);
-        QVERIFY(s.seq.scanEpoch() != firstScan);
-        const std::string reason = s.seq.lastReason();
-        QVERIFY2(reason.find("angle 2 of") != std::string::npos, reason.c_str());
+        QVERIFY2(reason.find("+10 deg (angle 2 of") != std::string::npos, reason.c_str());
         QCOMPARE(reason.find("partial CCA") != std::string::npos, partial);
         QCOMPARE(s.seq.imagingDepthMm().value_or(0.0), deepMm);
         // A new run starts at the preset's depth.
@@ -449,14 +464,16 @@ private slots:
     }
 
     // The artery lost from the hold moved (a head turn carries it round the neck by millimetres), either way
-    // along the path: the held angle's path is scanned both ways before the next angle. Here the artery lies
-    // behind the hold, where the search that follows the loss does not go first.
+    // along the path: the held angle's path is scanned both ways before the next angle (and, where the image
+    // is still the preset's, once more with the deeper one). Here the artery lies behind the hold, where the
+    // search that follows the loss does not go first.
     void aLostHoldScansThePathBothWays_data() {
         QTest::addColumn<bool>("behind");  // the artery shows 3 mm behind the hold; else nowhere
         QTest::addColumn<State>("expected");
         QTest::addColumn<QString>("after");  // the reason of the transition after the way back
         QTest::newRow("the artery behind the hold") << true << State::IjvTest << "clear longitudinal section";
-        QTest::newRow("no artery either way") << false << State::CcaSearch << "angle 2 of";
+        QTest::newRow("no artery either way")
+            << false << State::CcaSearch << "again at -0 deg with the image 50 mm deep";
     }
     void aLostHoldScansThePathBothWays() {
         QFETCH(bool, behind);

@@ -408,6 +408,10 @@ const Schema& Schema::builtin() {
         s.add(number("ultrasound.auto_frequency_noise_margin_db", 4.0, 0.0, 20.0,
                      "Auto frequency: the band where the CCA lies (30-70% of the depth) counts as noise "
                      "while it lies less than this above the noise's level there."));
+        s.add(number("ultrasound.auto_frequency_deep_margin_db", 3.0, 0.0, 20.0,
+                     "Auto frequency: when a search angle found no artery and the image goes deeper, one "
+                     "frequency down where the lower band (55-90% of the depth) lay less than this above the "
+                     "noise (0: never)."));
         return s;
     }();
     return schema;

@@ -37,6 +37,18 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
         if (cue.imagingDepthMm) {
             kLog.log(log::Level::Info, "imaging depth %.0f mm, at the sequence's request",
                      *cue.imagingDepthMm);
+            // Deeper after an angle without the artery: the deep tissue at the noise asks a lower frequency.
+            if (const auto lower = gain_.penetrate()) {
+                kLog.log(
+                    log::Level::Info,
+                    "auto gain: the deep tissue is at the receiver's noise (%.1f dB over it at %.0f mm): "
+                    "transmit frequency down to %.2f MHz for the deep search, gain from the preset",
+                    gain_.lowerBandOverNoiseDb(), gain_.lastLevels().lowerDepthMm,
+                    lower->frequencyMhz.value_or(0.0));
+                settings->gainDb = lower->gainDb;
+                settings->tgcDbPerCm = lower->tgcDbPerCm;
+                settings->frequencyMhz = lower->frequencyMhz;
+            }
         } else {
             kLog.log(log::Level::Info, "imaging depth back to the preset's, at the sequence's request");
         }

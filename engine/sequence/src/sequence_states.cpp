@@ -223,16 +223,32 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
     // angle: the reason for the next angle says so.
     const bool partial = nextAngle && partialSeen_;
     partialSeen_ = false;
+    bool again = false;  // the same angle once more, with the deeper image
     if (nextAngle) {
         scanBack_ = false;
-        ++yawIndex_;
-        scanDirection_ = -scanDirection_;  // scan back along the path at the new angle
+        scanDirection_ = -scanDirection_;  // scan back along the path
         // A search angle without the CCA: the artery may lie at the bottom of the preset's depth or below
-        // it (the far wall of an 8 mm artery 37 mm deep is outside a 40 mm image); the next angles image
-        // deeper, at coarser pixels. (Our addition: the paper's image is fixed.)
+        // it (the far wall of an 8 mm artery 37 mm deep is outside a 40 mm image), or its far wall in the
+        // noise (the analysis then steps the frequency down for the deep image). So the image goes deeper, at
+        // coarser pixels, and the angle that found nothing is scanned once more before the next: the probe
+        // was set roughly along the artery, and the angles after it cross the artery at 10 degrees or more.
+        // (Our addition: the paper's image is fixed.)
+        again = params_.deepSearchDepthMm > 0.0 && !imagingDepthMm_;
         if (params_.deepSearchDepthMm > 0.0) {
             imagingDepthMm_ = params_.deepSearchDepthMm;
         }
+        if (!again) {
+            ++yawIndex_;
+        }
+    }
+    if (again) {
+        ++scanEpoch_;
+        followDepthMm_.reset();
+        enter(State::CcaSearch, tS, "%s%sscanning the path again at %+.0f deg with the image %.0f mm deep%s",
+              why ? why : "", why ? "; " : "", yawRad_ / kDeg, *imagingDepthMm_,
+              partial ? "; a partial CCA was seen: artery and probe not parallel" : "");
+        setPhase(Phase::ToStart);
+        return;
     }
     if (++anglesTried_ > params_.maxSearchAngles) {
         retractFor(tS, "no clear CCA section at %d search angles", params_.maxSearchAngles);

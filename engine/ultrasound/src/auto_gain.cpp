@@ -70,6 +70,7 @@ AutoGainParams autoGainParamsFromConfig(const config::Config& config) {
     p.averageFrames = static_cast<int>(config.getInt("ultrasound.auto_gain_average_frames"));
     p.stepFrequency = config.getBool("ultrasound.auto_frequency");
     p.noiseMarginDb = config.getNumber("ultrasound.auto_frequency_noise_margin_db");
+    p.deepNoiseMarginDb = config.getNumber("ultrasound.auto_frequency_deep_margin_db");
     return p;
 }
 
@@ -84,6 +85,8 @@ void AutoGain::restart() {
     noiseMeanGrey_ = 0.0;
     frequency_ = 0;
     arteryOverNoiseDb_ = std::numeric_limits<double>::quiet_NaN();
+    lowerOverNoiseDb_ = std::numeric_limits<double>::quiet_NaN();
+    deep_ = false;
     contactRun_ = 0;
     sum_ = {};
     summed_ = 0;
@@ -100,14 +103,30 @@ std::optional<GainSetting> AutoGain::settle() {
     // The receiver's noise at the artery's band's lift, and the band over it (dB above the display's floor:
     // the preset shows the noise's rms level at the floor, kNoiseTailDb below the level one pixel in five of
     // it passes, the band's percentile).
-    const double liftDb = setting_.gainDb + setting_.tgcDbPerCm * levels_.middleDepthMm / 10.0;
-    const double bandDb = params_.dynamicRangeDb * displayLevel(levels_.middleGrey, params_.displayGamma);
-    arteryOverNoiseDb_ = bandDb - (liftDb + kNoiseTailDb);
+    const auto overNoiseDb = [&](double grey, double depthMm) {
+        const double liftDb = setting_.gainDb + setting_.tgcDbPerCm * depthMm / 10.0;
+        return params_.dynamicRangeDb * displayLevel(grey, params_.displayGamma) - (liftDb + kNoiseTailDb);
+    };
+    arteryOverNoiseDb_ = overNoiseDb(levels_.middleGrey, levels_.middleDepthMm);
+    lowerOverNoiseDb_ = overNoiseDb(levels_.lowerGrey, levels_.lowerDepthMm);
+    const bool deepAtNoise = deep_ && lowerOverNoiseDb_ < params_.deepNoiseMarginDb;
     if (!params_.stepFrequency || frequency_ + 1 >= frequenciesMhz_.size() ||
-        arteryOverNoiseDb_ >= params_.noiseMarginDb) {
+        (arteryOverNoiseDb_ >= params_.noiseMarginDb && !deepAtNoise)) {
         return std::nullopt;
     }
-    // The artery's band is the noise: one frequency down, and the gain over again from the preset there.
+    return stepDown();  // the artery's band is the noise, or the deep search's
+}
+
+std::optional<GainSetting> AutoGain::penetrate() {
+    if (!params_.stepFrequency || phase_ != Phase::Settled || frequency_ + 1 >= frequenciesMhz_.size() ||
+        !(lowerOverNoiseDb_ < params_.deepNoiseMarginDb)) {
+        return std::nullopt;
+    }
+    deep_ = true;  // and on down while the lower band stays at the noise
+    return stepDown();
+}
+
+GainSetting AutoGain::stepDown() {
     ++frequency_;
     phase_ = Phase::Adjusting;
     setting_ = {.frequencyMhz = frequenciesMhz_[frequency_]};

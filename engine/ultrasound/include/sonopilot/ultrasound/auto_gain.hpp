@@ -73,6 +73,9 @@ struct AutoGainParams {
     /// noise alone reaches there (both at `percentile`, at the band's lift). Tissue as strong as the noise
     /// lifts the band 3 dB over it.
     double noiseMarginDb = 4.0;
+    /// When the sequence images deeper after a search angle that found no artery (penetrate()): one frequency
+    /// down where the settled lower band (55-90% of the depth) lay less than this above the noise (0: never).
+    double deepNoiseMarginDb = 3.0;
 };
 
 /// From `ultrasound.auto_gain*`.
@@ -114,6 +117,15 @@ public:
     /// How far the settled artery's band lay above the noise's level, dB (what the frequency step tests); NaN
     /// before it settled.
     [[nodiscard]] double arteryBandOverNoiseDb() const noexcept { return arteryOverNoiseDb_; }
+    /// The same for the lower band (what penetrate() tests).
+    [[nodiscard]] double lowerBandOverNoiseDb() const noexcept { return lowerOverNoiseDb_; }
+    /// The sequence found no artery at the first search angle and images deeper (the artery may lie in the
+    /// lower band or below it): settled, where that band lay within deepNoiseMarginDb of the noise and a
+    /// lower frequency is left, steps down to it, the gain over again from the preset, and returns the
+    /// setting to apply; and on down, settling at each, while that band stays within the margin. (Our
+    /// addition: testing the lower band from the start stepped many subjects down whose shallow artery showed
+    /// well at the preset.)
+    [[nodiscard]] std::optional<GainSetting> penetrate();
 
     [[nodiscard]] Phase phase() const noexcept { return phase_; }
     [[nodiscard]] const GainSetting& setting() const noexcept { return setting_; }
@@ -131,6 +143,8 @@ private:
     /// Settles with the levels measured last; or, where the artery's band is the noise and a lower frequency
     /// is left, steps down to it and returns the setting to apply.
     [[nodiscard]] std::optional<GainSetting> settle();
+    /// One frequency down, the gain over again from the preset there.
+    GainSetting stepDown();
 
     AutoGainParams params_;
     Phase phase_ = Phase::Waiting;
@@ -142,6 +156,8 @@ private:
     std::vector<double> frequenciesMhz_;
     std::size_t frequency_ = 0;  // index into frequenciesMhz_
     double arteryOverNoiseDb_ = std::numeric_limits<double>::quiet_NaN();
+    double lowerOverNoiseDb_ = std::numeric_limits<double>::quiet_NaN();
+    bool deep_ = false;   // penetrate() stepped down: the lower band too sets the frequency
     int contactRun_ = 0;  // consecutive frames in contact
     BandLevels sum_;      // levels summed over the frames of the present step
     int summed_ = 0;
