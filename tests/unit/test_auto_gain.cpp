@@ -241,7 +241,9 @@ private slots:
         run(50.0, 1);  // the deep search asks its image
         QCOMPARE(scanner.imaging().depthMm.value_or(0.0), 50.0);
         QCOMPARE(scanner.imaging().frequencyMhz.has_value(), expectStep);
-        QCOMPARE(deep<3.0, attenuation> 0.9);  // the rows test what they say
+        // The rows test what they say: the deep band within the default margin exactly where they say so.
+        const bool deepAtNoise = deep < ultrasound::AutoGainParams{}.deepNoiseMarginDb;
+        QCOMPARE(deepAtNoise, attenuation > 0.9);
         if (expectStep) {
             QVERIFY(*scanner.imaging().frequencyMhz < sim::ProbeSpec{}.frequencyMhz);
             run(50.0, 4 * p.maxFrames);

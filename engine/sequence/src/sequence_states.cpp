@@ -233,33 +233,29 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
         // coarser pixels, and the angle that found nothing is scanned once more before the next: the probe
         // was set roughly along the artery, and the angles after it cross the artery at 10 degrees or more.
         // (Our addition: the paper's image is fixed.)
-        again = params_.deepSearchDepthMm > 0.0 && !imagingDepthMm_;
         if (params_.deepSearchDepthMm > 0.0) {
+            again = !imagingDepthMm_;
             imagingDepthMm_ = params_.deepSearchDepthMm;
         }
         if (!again) {
             ++yawIndex_;
         }
     }
-    if (again) {
-        ++scanEpoch_;
-        followDepthMm_.reset();
-        enter(State::CcaSearch, tS, "%s%sscanning the path again at %+.0f deg with the image %.0f mm deep%s",
-              why ? why : "", why ? "; " : "", yawRad_ / kDeg, *imagingDepthMm_,
-              partial ? "; a partial CCA was seen: artery and probe not parallel" : "");
-        setPhase(Phase::ToStart);
-        return;
-    }
-    if (++anglesTried_ > params_.maxSearchAngles) {
+    if (!again && ++anglesTried_ > params_.maxSearchAngles) {
         retractFor(tS, "no clear CCA section at %d search angles", params_.maxSearchAngles);
         return;
     }
     yawRad_ = yawFor(yawIndex_, params_.yawStepDeg);
     ++scanEpoch_;
     followDepthMm_.reset();
-    enter(State::CcaSearch, tS, "%s%sscanning the path at %+.0f deg (angle %d of %d)%s", why ? why : "",
-          why ? "; " : "", yawRad_ / kDeg, anglesTried_, params_.maxSearchAngles,
-          partial ? "; a partial CCA was seen: artery and probe not parallel" : "");
+    const char* partialNote = partial ? "; a partial CCA was seen: artery and probe not parallel" : "";
+    if (again) {
+        enter(State::CcaSearch, tS, "%s%sscanning the path again at %+.0f deg with the image %.0f mm deep%s",
+              why ? why : "", why ? "; " : "", yawRad_ / kDeg, *imagingDepthMm_, partialNote);
+    } else {
+        enter(State::CcaSearch, tS, "%s%sscanning the path at %+.0f deg (angle %d of %d)%s", why ? why : "",
+              why ? "; " : "", yawRad_ / kDeg, anglesTried_, params_.maxSearchAngles, partialNote);
+    }
     setPhase(Phase::ToStart);
 }
 

@@ -17,11 +17,11 @@ inline void load(Lanes& v, const float* p) {
     std::memcpy(&v, p, sizeof v);
 }
 
-// out[i] = sum_j kernel[j] * line[j][i], i < n: one pass of the blur, line j holding what tap j weighs (the
-// same line shifted along a beam, or the neighbouring beams). 32 outputs at a time summed over all taps in
-// registers, then stored once (tap by tap over the whole line, the loop was bound by its loads and stores);
-// the taps are summed in the same order everywhere. Built for AVX2 as well where the CPU has it.
-__attribute__((target_clones("avx2", "default"))) void convolve(const float* const* line,
+// out[i] = sum_j kernel[j] * in[i + 2 j], i < n: one pass of the blur over complex values interleaved (each
+// tap steps two floats), `in` holding the borders. 32 outputs at a time summed over all taps in registers,
+// then stored once (tap by tap over the whole line, the loop was bound by its loads and stores); the taps
+// are summed in the same order everywhere. Built for AVX2 as well where the CPU has it.
+__attribute__((target_clones("avx2", "default"))) void convolve(const float* __restrict in,
                                                                 const float* __restrict kernel, int taps,
                                                                 int n, float* __restrict out) {
     constexpr int kWidth = static_cast<int>(sizeof(Lanes) / sizeof(float));
@@ -32,7 +32,7 @@ __attribute__((target_clones("avx2", "default"))) void convolve(const float* con
         Lanes a2{};
         Lanes a3{};
         for (int j = 0; j < taps; ++j) {
-            const float* p = line[j] + i;
+            const float* p = in + i + 2 * j;
             const float k = kernel[j];
             Lanes x0;
             Lanes x1;
@@ -55,7 +55,7 @@ __attribute__((target_clones("avx2", "default"))) void convolve(const float* con
     for (; i < n; ++i) {
         float a = 0.0F;
         for (int j = 0; j < taps; ++j) {
-            a += kernel[j] * line[j][i];
+            a += kernel[j] * in[i + 2 * j];
         }
         out[i] = a;
     }
@@ -95,7 +95,6 @@ void PointSpread::configure(std::vector<float> axial, std::vector<float> lateral
     line_.assign(2 * static_cast<std::size_t>(samples_), 0.0F);
     image_.assign(2 * static_cast<std::size_t>(samples_) * static_cast<std::size_t>(beams_), 0.0F);
     across_.assign(2 * static_cast<std::size_t>(beams_ + 2 * lateralHalf()), 0.0F);
-    taps_.assign(std::max(axial_.size(), lateral_.size()), nullptr);
     out_.assign(2 * static_cast<std::size_t>(beams_), 0.0F);
 }
 
@@ -108,25 +107,22 @@ void PointSpread::checkBeam(int beam) const {
 void PointSpread::takeBeam(int beam) {
     checkBeam(beam);
     reflectBorders(beamField(), samples_, axialHalf());
-    for (std::size_t j = 0; j < axial_.size(); ++j) {
-        taps_[j] = padded_.data() + 2 * j;
-    }
-    convolve(taps_.data(), axial_.data(), static_cast<int>(axial_.size()), 2 * samples_, line_.data());
-    // Into the image's rows: a complex value to each (the next beams fill the rest of their cache lines).
-    float* to = image_.data() + 2 * static_cast<std::size_t>(beam);
-    const auto stride = 2 * static_cast<std::size_t>(beams_);
-    for (int v = 0; v < samples_; ++v) {
-        std::memcpy(to + stride * static_cast<std::size_t>(v), line_.data() + 2 * v, 2 * sizeof(float));
-    }
+    convolve(padded_.data(), axial_.data(), static_cast<int>(axial_.size()), 2 * samples_, line_.data());
+    layIntoRows(beam);
 }
 
 void PointSpread::clearBeam(int beam) {
     checkBeam(beam);
+    std::fill(line_.begin(), line_.end(), 0.0F);
+    layIntoRows(beam);
+}
+
+void PointSpread::layIntoRows(int beam) {
+    // A complex value to each row (the next beams fill the rest of their cache lines).
     float* to = image_.data() + 2 * static_cast<std::size_t>(beam);
     const auto stride = 2 * static_cast<std::size_t>(beams_);
     for (int v = 0; v < samples_; ++v) {
-        to[stride * static_cast<std::size_t>(v)] = 0.0F;
-        to[stride * static_cast<std::size_t>(v) + 1] = 0.0F;
+        std::memcpy(to + stride * static_cast<std::size_t>(v), line_.data() + 2 * v, 2 * sizeof(float));
     }
 }
 
@@ -138,10 +134,7 @@ const float* PointSpread::row(int row) {
     const float* from = image_.data() + 2 * static_cast<std::size_t>(beams_) * static_cast<std::size_t>(row);
     std::copy_n(from, 2 * beams_, across_.data() + 2 * half);
     reflectBorders(across_.data() + 2 * half, beams_, half);
-    for (std::size_t j = 0; j < lateral_.size(); ++j) {
-        taps_[j] = across_.data() + 2 * j;
-    }
-    convolve(taps_.data(), lateral_.data(), static_cast<int>(lateral_.size()), 2 * beams_, out_.data());
+    convolve(across_.data(), lateral_.data(), static_cast<int>(lateral_.size()), 2 * beams_, out_.data());
     return out_.data();
 }
 

@@ -34,6 +34,7 @@ private:
     [[nodiscard]] int axialHalf() const { return static_cast<int>(axial_.size() / 2); }
     [[nodiscard]] int lateralHalf() const { return static_cast<int>(lateral_.size() / 2); }
     void checkBeam(int beam) const;
+    void layIntoRows(int beam);  // line_ as beam line `beam` of image_
 
     std::vector<float> axial_;
     std::vector<float> lateral_;
@@ -43,8 +44,7 @@ private:
     std::vector<float> line_;    // that beam after the axial pass
     std::vector<float> image_;   // every beam after the axial pass, row by row (samples_ rows of beams_)
     std::vector<float> across_;  // one row with its reflected borders
-    std::vector<const float*> taps_;
-    std::vector<float> out_;  // that row after the lateral pass
+    std::vector<float> out_;     // that row after the lateral pass
 };
 
 }  // namespace sonopilot::sim::detail
