@@ -1,6 +1,6 @@
 // The control loop on its own thread at 200 Hz for 60 s (by default), on the steady clock, against the whole
-// simulated CANopen path (master, frames over a socket pair, six CiA 402 drives), following a slow sweep: the
-// wake-up jitter and the missed deadlines of this machine.
+// simulated CANopen path (master, frames over the in-process link, six CiA 402 drives), following a slow
+// sweep: the wake-up jitter and the missed deadlines of this machine.
 
 #include <chrono>
 #include <cmath>

@@ -1,9 +1,8 @@
-// The CANopen master against six simulated CiA 402 drives, over socketpair(AF_UNIX, SOCK_SEQPACKET) carrying
-// real struct can_frame bytes, on a virtual 5 ms clock: start-up, CSP motion, the quick stops (EMCY,
-// heartbeat loss, operator), bus-off and restart, malformed frames, and SDO aborts and timeouts.
+// The CANopen master against six simulated CiA 402 drives, over the in-process link carrying real struct
+// can_frame bytes (the canopen-sim bus), on a virtual 5 ms clock: start-up, CSP motion, the quick stops
+// (EMCY, heartbeat loss, operator), bus-off and restart, malformed frames, and SDO aborts and timeouts.
 #include <cmath>
 
-#include <sys/socket.h>
 #include <QtTest>
 
 #include <linux/can/error.h>
@@ -331,7 +330,8 @@ private slots:
         QVERIFY(b.enable());
         const RobotCounters before = b.master->counters();
         const auto sendRaw = [&](const void* data, std::size_t size) {
-            QCOMPARE(::send(b.bus.drivesEnd.get(), data, size, 0), static_cast<ssize_t>(size));
+            QCOMPARE(b.bus.drivesEnd->sendRaw({static_cast<const unsigned char*>(data), size}),
+                     CanIoStatus::Ok);
         };
         can_frame shortTpdo = frame(kTpdo1Base + 1, {0x27, 0x02, 0x00});  // TPDO with 3 bytes
         can_frame unknown = frame(0x3FF, {1, 2});                         // nobody's COB-ID

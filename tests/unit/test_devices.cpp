@@ -1,11 +1,15 @@
-// Device backends: the image-folder source, the SocketCAN transport over a socketpair with real can_frame
-// bytes, SDL joysticks through SDL's own virtual joystick, and the self-check.
+// Device backends: the image-folder source, the CAN transports with real can_frame bytes (SocketCAN over a
+// socketpair, and the in-process link of the simulated bus, which must behave alike), SDL joysticks through
+// SDL's own virtual joystick, and the self-check.
 
 #include <QTemporaryDir>
 #include <QtTest>
 #include <array>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <span>
+#include <thread>
 #include <vector>
 
 #include <SDL.h>
@@ -15,6 +19,7 @@
 
 #include "sonopilot/core/errors.hpp"
 #include "sonopilot/devices/image_folder_source.hpp"
+#include "sonopilot/devices/in_process_can.hpp"
 #include "sonopilot/devices/sdl_joystick.hpp"
 #include "sonopilot/devices/self_check.hpp"
 #include "sonopilot/devices/socketcan.hpp"
@@ -26,12 +31,42 @@ Q_DECLARE_METATYPE(cv::Mat)
 
 namespace {
 
-std::pair<SocketCanTransport, SocketCanTransport> transportPair() {
-    std::array<int, 2> fds{};
-    if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds.data()) != 0) {
-        qFatal("socketpair failed");
+// A CAN transport under test and its peer: a SocketCanTransport over socketpair(AF_UNIX, SOCK_SEQPACKET), or
+// the in-process link. rawToA puts one message of any size at `a` from the peer's side.
+struct TransportPair {
+    std::unique_ptr<CanTransport> a;
+    std::unique_ptr<CanTransport> b;
+    std::function<bool(const void*, std::size_t)> rawToA;
+};
+
+TransportPair transportPair(const QByteArray& kind) {
+    TransportPair p;
+    if (kind == "socketpair") {
+        std::array<int, 2> fds{};
+        if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds.data()) != 0) {
+            qFatal("socketpair failed");
+        }
+        p.a = std::make_unique<SocketCanTransport>(UniqueFd(fds[0]), "pair-a");
+        p.b = std::make_unique<SocketCanTransport>(UniqueFd(fds[1]), "pair-b");
+        p.rawToA = [fd = fds[1]](const void* data, std::size_t size) {
+            return ::send(fd, data, size, 0) == static_cast<ssize_t>(size);
+        };
+    } else {
+        auto [a, b] = InProcessCanEnd::link("pair-a", "pair-b");
+        InProcessCanEnd* peer = b.get();
+        p.a = std::move(a);
+        p.b = std::move(b);
+        p.rawToA = [peer](const void* data, std::size_t size) {
+            return peer->sendRaw({static_cast<const unsigned char*>(data), size}) == CanIoStatus::Ok;
+        };
     }
-    return {SocketCanTransport(UniqueFd(fds[0]), "pair-a"), SocketCanTransport(UniqueFd(fds[1]), "pair-b")};
+    return p;
+}
+
+void addTransportRows() {
+    QTest::addColumn<QByteArray>("transport");
+    QTest::newRow("socketpair") << QByteArray("socketpair");
+    QTest::newRow("in-process") << QByteArray("in-process");
 }
 
 }  // namespace
@@ -156,30 +191,37 @@ private slots:
         QCOMPARE(status.role, std::string("robot"));
     }
 
-    void socketCanFramesCrossASocketpair() {
-        auto [a, b] = transportPair();
+    void canFramesCross_data() { addTransportRows(); }
+    void canFramesCross() {
+        QFETCH(QByteArray, transport);
+        auto p = transportPair(transport);
         can_frame out{};
         out.can_id = 0x181;  // TPDO1 of node 1
         out.len = 6;
         const unsigned char payload[] = {0x37, 0x06, 0x10, 0x27, 0x00, 0x00};
         std::memcpy(out.data, payload, sizeof(payload));
-        QCOMPARE(a.send(out), CanIoStatus::Ok);
+        QCOMPARE(p.a->send(out), CanIoStatus::Ok);
         can_frame in{};
-        QCOMPARE(b.receive(in, std::chrono::milliseconds(100)), CanIoStatus::Ok);
+        QCOMPARE(p.b->receive(in, std::chrono::milliseconds(100)), CanIoStatus::Ok);
         QCOMPARE(std::memcmp(&in, &out, sizeof(can_frame)), 0);  // the 16 bytes, as sent
     }
 
-    void socketCanBatchesKeepOrder_data() {
+    void canBatchesKeepOrder_data() {
+        QTest::addColumn<QByteArray>("transport");
         QTest::addColumn<int>("frames");
-        QTest::newRow("one") << 1;
-        QTest::newRow("a control cycle") << 7;
-        QTest::newRow("one batch") << static_cast<int>(SocketCanTransport::kBatch);
-        QTest::newRow("past a batch") << static_cast<int>(SocketCanTransport::kBatch) + 1;
-        QTest::newRow("several batches") << 40;
+        const int batch = static_cast<int>(SocketCanTransport::kBatch);
+        for (const char* kind : {"socketpair", "in-process"}) {
+            QTest::addRow("%s, one", kind) << QByteArray(kind) << 1;
+            QTest::addRow("%s, a control cycle", kind) << QByteArray(kind) << 7;
+            QTest::addRow("%s, one batch", kind) << QByteArray(kind) << batch;
+            QTest::addRow("%s, past a batch", kind) << QByteArray(kind) << batch + 1;
+            QTest::addRow("%s, several batches", kind) << QByteArray(kind) << 40;
+        }
     }
-    void socketCanBatchesKeepOrder() {
+    void canBatchesKeepOrder() {
+        QFETCH(QByteArray, transport);
         QFETCH(int, frames);
-        auto [a, b] = transportPair();
+        auto p = transportPair(transport);
         std::vector<can_frame> out(static_cast<std::size_t>(frames));
         for (int i = 0; i < frames; ++i) {
             can_frame& f = out[static_cast<std::size_t>(i)];
@@ -187,21 +229,25 @@ private slots:
             f.len = 1;
             f.data[0] = static_cast<std::uint8_t>(i);
         }
-        const auto sent = a.send(std::span<const can_frame>(out));
+        const auto sent = p.a->send(std::span<const can_frame>(out));
         QCOMPARE(sent.status, CanIoStatus::Ok);
         QCOMPARE(sent.sent, out.size());
         can_frame in{};
         for (int i = 0; i < frames; ++i) {
-            QCOMPARE(b.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+            QCOMPARE(p.b->receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
             QCOMPARE(in.can_id, 0x200U + static_cast<canid_t>(i));
             QCOMPARE(static_cast<int>(in.data[0]), i);
         }
-        QCOMPARE(b.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Timeout);
+        QCOMPARE(p.b->receive(in, std::chrono::milliseconds(0)), CanIoStatus::Timeout);
     }
 
-    // The drain of a cycle: one read takes what is queued; a frame sent after it is the next drain's.
-    void socketCanDrainsWhatIsQueuedOnce() {
-        auto [a, b] = transportPair();
+    // The drain of a cycle: one drain takes what is queued; a frame sent during it is the next drain's.
+    void canDrainsWhatIsQueuedOnce_data() { addTransportRows(); }
+    void canDrainsWhatIsQueuedOnce() {
+        QFETCH(QByteArray, transport);
+        auto p = transportPair(transport);
+        CanTransport& a = *p.a;
+        CanTransport& b = *p.b;
         const auto sendId = [&a](canid_t id) {
             can_frame f{};
             f.can_id = id;
@@ -214,12 +260,12 @@ private slots:
         QVERIFY(sendId(0x183));  // arrives during the drain
         QCOMPARE(b.receiveQueued(in), CanIoStatus::Ok);
         QCOMPARE(in.can_id, canid_t{0x182});
-        QCOMPARE(b.receiveQueued(in), CanIoStatus::Timeout);  // the batch emptied the queue: this drain ends
+        QCOMPARE(b.receiveQueued(in), CanIoStatus::Timeout);  // what was queued is taken: this drain ends
         QCOMPARE(b.receiveQueued(in), CanIoStatus::Ok);       // the next drain reads it
         QCOMPARE(in.can_id, canid_t{0x183});
         QCOMPARE(b.receiveQueued(in), CanIoStatus::Timeout);
-        QCOMPARE(b.receiveQueued(in), CanIoStatus::Timeout);  // nothing queued: a read that finds nothing
-        // A full batch may not have emptied the queue: the drain reads on.
+        QCOMPARE(b.receiveQueued(in), CanIoStatus::Timeout);  // nothing queued: a drain that finds nothing
+        // More than a socket's batch: the drain reads on.
         for (int i = 0; i < static_cast<int>(SocketCanTransport::kBatch) + 3; ++i) {
             QVERIFY(sendId(0x200U + static_cast<canid_t>(i)));
         }
@@ -229,57 +275,108 @@ private slots:
             ++drained;
         }
         QCOMPARE(drained, static_cast<int>(SocketCanTransport::kBatch) + 3);
-        // And receive() still reads the socket itself.
+        // And receive() still reads what arrives.
         QVERIFY(sendId(0x184));
         QCOMPARE(b.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
         QCOMPARE(in.can_id, canid_t{0x184});
     }
 
-    void socketCanBatchMarksTheMalformedMessageInPlace() {
-        std::array<int, 2> fds{};
-        QCOMPARE(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds.data()), 0);
-        SocketCanTransport transport{UniqueFd(fds[0]), "pair"};
-        UniqueFd peer{fds[1]};
+    void canMarksTheMalformedMessageInPlace_data() { addTransportRows(); }
+    void canMarksTheMalformedMessageInPlace() {
+        QFETCH(QByteArray, transport);
+        auto p = transportPair(transport);
         // All queued before the first receive, so that one read takes them together.
-        const auto sendFrame = [&](canid_t id) {
+        const auto sendFrame = [&p](canid_t id) {
             can_frame f{};
             f.can_id = id;
-            return ::send(peer.get(), &f, sizeof(f), 0) == static_cast<ssize_t>(sizeof(f));
+            return p.rawToA(&f, sizeof(f));
         };
         QVERIFY(sendFrame(0x181) && sendFrame(0x182));
         const unsigned char shortMessage[8] = {};
-        QCOMPARE(::send(peer.get(), shortMessage, sizeof(shortMessage), 0), static_cast<ssize_t>(8));
+        QVERIFY(p.rawToA(shortMessage, sizeof(shortMessage)));
         QVERIFY(sendFrame(0x183));
+        CanTransport& a = *p.a;
         can_frame in{};
-        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+        QCOMPARE(a.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
         QCOMPARE(in.can_id, canid_t{0x181});
-        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+        QCOMPARE(a.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
         QCOMPARE(in.can_id, canid_t{0x182});
-        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Malformed);
-        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+        QCOMPARE(a.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Malformed);
+        QCOMPARE(a.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
         QCOMPARE(in.can_id, canid_t{0x183});
-        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Timeout);
-        peer = UniqueFd();
-        QCOMPARE(transport.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Closed);
+        QCOMPARE(a.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Timeout);
+        p.b.reset();
+        QCOMPARE(a.receive(in, std::chrono::milliseconds(0)), CanIoStatus::Closed);
     }
 
-    void socketCanReceiveReportsTimeoutMalformedAndClosed() {
-        std::array<int, 2> fds{};
-        QCOMPARE(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds.data()), 0);
-        SocketCanTransport transport{UniqueFd(fds[0]), "pair"};
-        UniqueFd peer{fds[1]};
+    void canReceiveReportsTimeoutMalformedAndClosed_data() { addTransportRows(); }
+    void canReceiveReportsTimeoutMalformedAndClosed() {
+        QFETCH(QByteArray, transport);
+        auto p = transportPair(transport);
+        CanTransport& a = *p.a;
         can_frame frame{};
-        QCOMPARE(transport.receive(frame, std::chrono::milliseconds(10)), CanIoStatus::Timeout);
+        QCOMPARE(a.receive(frame, std::chrono::milliseconds(10)), CanIoStatus::Timeout);
         const unsigned char shortMessage[8] = {};
-        QCOMPARE(::send(peer.get(), shortMessage, sizeof(shortMessage), 0), static_cast<ssize_t>(8));
-        QCOMPARE(transport.receive(frame, std::chrono::milliseconds(100)), CanIoStatus::Malformed);
+        QVERIFY(p.rawToA(shortMessage, sizeof(shortMessage)));
+        QCOMPARE(a.receive(frame, std::chrono::milliseconds(100)), CanIoStatus::Malformed);
         const unsigned char longMessage[sizeof(can_frame) + 4] = {};
-        QCOMPARE(::send(peer.get(), longMessage, sizeof(longMessage), 0),
-                 static_cast<ssize_t>(sizeof(longMessage)));
-        QCOMPARE(transport.receive(frame, std::chrono::milliseconds(100)), CanIoStatus::Malformed);
-        peer = UniqueFd();
-        QCOMPARE(transport.receive(frame, std::chrono::milliseconds(100)), CanIoStatus::Closed);
-        QCOMPARE(transport.send(frame), CanIoStatus::Closed);
+        QVERIFY(p.rawToA(longMessage, sizeof(longMessage)));
+        QCOMPARE(a.receive(frame, std::chrono::milliseconds(100)), CanIoStatus::Malformed);
+        p.b.reset();
+        QCOMPARE(a.receive(frame, std::chrono::milliseconds(100)), CanIoStatus::Closed);
+        QCOMPARE(a.send(frame), CanIoStatus::Closed);
+    }
+
+    // A receive that waits wakes when a frame arrives from another thread, before its timeout.
+    void canReceiveWaitsForAFrame_data() { addTransportRows(); }
+    void canReceiveWaitsForAFrame() {
+        QFETCH(QByteArray, transport);
+        auto p = transportPair(transport);
+        CanTransport& b = *p.b;
+        std::jthread sender([&a = *p.a] {
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+            can_frame f{};
+            f.can_id = 0x701;
+            (void)a.send(f);
+        });
+        can_frame in{};
+        const auto t0 = std::chrono::steady_clock::now();
+        QCOMPARE(b.receive(in, std::chrono::milliseconds(5000)), CanIoStatus::Ok);
+        QVERIFY(std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(4000));
+        QCOMPARE(in.can_id, canid_t{0x701});
+    }
+
+    // The in-process link's own behaviour: a full queue refuses the rest of a batch, as a socket's buffer
+    // does, and a second end on a side keeps that side open.
+    void inProcessLinkRefusesWhatDoesNotFitAndKeepsADuplicatedSideOpen() {
+        auto [a, b] = InProcessCanEnd::link("a", "b");
+        std::vector<can_frame> out(InProcessCanEnd::kCapacity + 5);
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            out[i].can_id = static_cast<canid_t>(i & CAN_SFF_MASK);
+        }
+        const auto sent = a->send(std::span<const can_frame>(out));
+        QCOMPARE(sent.status, CanIoStatus::Error);
+        QCOMPARE(sent.sent, InProcessCanEnd::kCapacity);
+        can_frame in{};
+        QCOMPARE(b->receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+        QCOMPARE(in.can_id, canid_t{0});
+        QCOMPARE(a->send(out[0]), CanIoStatus::Ok);  // one place free again
+        QCOMPARE(a->send(out[0]), CanIoStatus::Error);
+        auto twin = b->duplicate();
+        QCOMPARE(twin->name(), std::string("b"));
+        b.reset();
+        QCOMPARE(a->send(out[0]), CanIoStatus::Error);  // still open through the twin, and still full
+        QCOMPARE(twin->receive(in, std::chrono::milliseconds(0)), CanIoStatus::Ok);
+        QCOMPARE(in.can_id, canid_t{1});
+        QCOMPARE(a->send(out[0]), CanIoStatus::Ok);
+        twin.reset();
+        QCOMPARE(a->send(out[0]), CanIoStatus::Closed);
+        QVERIFY(!a->restart());  // no restarter
+        bool restarted = false;
+        a->setRestarter([&restarted] { return restarted = true; });
+        QVERIFY(a->restart());
+        QVERIFY(restarted);
+        QCOMPARE(a->takeDrops(), 0U);
     }
 
     void sdlProbeSeesVirtualJoystick() {

@@ -260,8 +260,8 @@ const Schema& Schema::builtin() {
                .defaultValue = "canopen-sim",
                .choices = {"canopen-sim", "socketcan", "sim"},
                .description =
-                   "Robot drives. canopen-sim: the whole CANopen path (master, frames over a socket "
-                   "pair, six simulated CiA 402 drives); socketcan: CANopen drives on the SocketCAN "
+                   "Robot drives. canopen-sim: the whole CANopen path (master, frames over an in-process "
+                   "link, six simulated CiA 402 drives); socketcan: CANopen drives on the SocketCAN "
                    "interface devices.robot.can_interface; sim: the same simulated drives without a "
                    "bus, for fast headless runs."});
         s.add({.key = "devices.robot.can_interface",

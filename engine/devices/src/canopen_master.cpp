@@ -5,6 +5,8 @@
 
 #include <linux/can/error.h>
 
+#include "sonopilot/core/errors.hpp"
+
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/log.hpp"
 
@@ -57,8 +59,11 @@ CanOpenSettings canOpenSettingsFromConfig(const config::Config& c) {
     return s;
 }
 
-CanOpenMaster::CanOpenMaster(SocketCanTransport bus, CanOpenSettings settings)
+CanOpenMaster::CanOpenMaster(std::unique_ptr<CanTransport> bus, CanOpenSettings settings)
     : bus_(std::move(bus)), settings_(settings) {
+    if (!bus_) {
+        throw UsageError("CanOpenMaster: no CAN transport");
+    }
     for (int i = 0; i < kDrives; ++i) {
         axes_[static_cast<std::size_t>(i)].node = static_cast<std::uint8_t>(settings_.firstNode + i);
     }
@@ -72,7 +77,7 @@ bool CanOpenMaster::send(std::span<const can_frame> frames) {
     if (state_ == RobotState::BusOff) {
         return false;
     }
-    const auto result = bus_.send(frames);
+    const auto result = bus_->send(frames);
     counters_.framesOut += result.sent;
     return result.status == CanIoStatus::Ok;
 }
@@ -125,7 +130,7 @@ void CanOpenMaster::enable(double nowS) {
     }
     // Into pre-operational, so that the PDOs can be remapped.
     (void)send(frame(kNmtId, {static_cast<std::uint8_t>(NmtCommand::EnterPreOperational), 0}));
-    kLog.log(log::Level::Info, "enabling %d drives on %s", kDrives, bus_.name().c_str());
+    kLog.log(log::Level::Info, "enabling %d drives on %s", kDrives, bus_->name().c_str());
 }
 
 void CanOpenMaster::stopAll(RobotState state, const std::string& reason, double nowS) {
@@ -150,8 +155,8 @@ bool CanOpenMaster::restartBus(double nowS) {
     if (state_ != RobotState::BusOff) {
         return false;
     }
-    if (!bus_.restart()) {
-        kLog.log(log::Level::Error, "%s: CAN controller restart after bus-off failed", bus_.name().c_str());
+    if (!bus_->restart()) {
+        kLog.log(log::Level::Error, "%s: CAN controller restart after bus-off failed", bus_->name().c_str());
         return false;
     }
     state_ = RobotState::Disabled;
@@ -159,7 +164,7 @@ bool CanOpenMaster::restartBus(double nowS) {
     lastMasterHeartbeatS_ = nowS - 1.0;
     kLog.log(log::Level::Warn,
              "%s: CAN controller restarted after bus-off; the robot stays disabled until enabled",
-             bus_.name().c_str());
+             bus_->name().c_str());
     return true;
 }
 
@@ -220,7 +225,7 @@ void CanOpenMaster::handle(const can_frame& f, double nowS) {
                 state_ = RobotState::BusOff;
                 busOffAtS_ = nowS;
                 stoppedAtS_ = nowS;
-                fault_ = "bus-off on " + bus_.name() + (wasRunning ? " while the drives were enabled" : "");
+                fault_ = "bus-off on " + bus_->name() + (wasRunning ? " while the drives were enabled" : "");
                 kLog.log(log::Level::Error, "%s: the drives stop on their master-heartbeat watchdog",
                          fault_.c_str());
             }
@@ -228,7 +233,7 @@ void CanOpenMaster::handle(const can_frame& f, double nowS) {
                    (f.data[1] & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) != 0) {
             ++counters_.rxOverflows;
             kLog.log(log::Level::Warn, "%s: CAN controller buffer overflow, frames lost",
-                     bus_.name().c_str());
+                     bus_->name().c_str());
         }
         return;
     }
@@ -392,7 +397,7 @@ void CanOpenMaster::advanceStartUp(double nowS) {
 RobotFeedback CanOpenMaster::read(double nowS) {
     can_frame f{};
     for (int budget = 0; budget < 256; ++budget) {
-        const CanIoStatus status = bus_.receiveQueued(f);
+        const CanIoStatus status = bus_->receiveQueued(f);
         if (status == CanIoStatus::Malformed) {
             ++counters_.malformed;
             continue;
@@ -402,7 +407,7 @@ RobotFeedback CanOpenMaster::read(double nowS) {
         }
         handle(f, nowS);
     }
-    counters_.rxOverflows += bus_.takeKernelDrops();
+    counters_.rxOverflows += bus_->takeDrops();
     serviceSdo(nowS);
     superviseHeartbeats(nowS);
     advanceStartUp(nowS);

@@ -7,6 +7,8 @@
 
 #include <linux/can/error.h>
 
+#include "sonopilot/core/errors.hpp"
+
 namespace sonopilot::devices {
 
 using namespace canopen;
@@ -31,8 +33,11 @@ bool leavesOperation(Cia402State from, Cia402State to) {
 
 }  // namespace
 
-Cia402Simulator::Cia402Simulator(SocketCanTransport bus, std::uint8_t firstNode, DriveModel model)
+Cia402Simulator::Cia402Simulator(std::unique_ptr<CanTransport> bus, std::uint8_t firstNode, DriveModel model)
     : bus_(std::move(bus)), model_(model) {
+    if (!bus_) {
+        throw UsageError("Cia402Simulator: no CAN transport");
+    }
     for (int i = 0; i < kDrives; ++i) {
         drives_[idx(i)].node = static_cast<std::uint8_t>(firstNode + i);
         boot(drives_[idx(i)]);
@@ -75,7 +80,7 @@ void Cia402Simulator::send(const can_frame& f) {
 
 void Cia402Simulator::send(std::span<const can_frame> frames) {
     if (!busOff_ && !frames.empty()) {
-        (void)bus_.send(frames);
+        (void)bus_->send(frames);
     }
 }
 
@@ -102,7 +107,7 @@ void Cia402Simulator::pump(double nowS) {
         }
     }
     can_frame f{};
-    while (bus_.receiveQueued(f) == CanIoStatus::Ok) {
+    while (bus_->receiveQueued(f) == CanIoStatus::Ok) {
         if (busOff_) {
             continue;  // nothing passes a bus-off controller
         }
@@ -389,7 +394,7 @@ void Cia402Simulator::raiseBusOff() {
     can_frame error{};
     error.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF;
     error.len = CAN_ERR_DLC;
-    (void)bus_.send(error);
+    (void)bus_->send(error);
     busOff_ = true;
 }
 

@@ -1,34 +1,25 @@
 #include "sonopilot/devices/simulated_can_bus.hpp"
 
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/errors.hpp"
 #include "sonopilot/devices/simulated_drives.hpp"
+#include "sonopilot/devices/socketcan.hpp"
 
 namespace sonopilot::devices {
 
 SimulatedCanBus SimulatedCanBus::make(const CanOpenSettings& settings, DriveModel model) {
-    int fds[2];
-    if (::socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, fds) != 0) {
-        throw DeviceError(std::string("canopen-sim: cannot create the socket pair: ") + std::strerror(errno));
-    }
     SimulatedCanBus bus;
-    bus.drivesEnd = UniqueFd(::dup(fds[1]));
-    bus.drives = std::make_unique<Cia402Simulator>(SocketCanTransport(UniqueFd(fds[1]), "sim-drives"),
-                                                   settings.firstNode, model);
-    Cia402Simulator* drives = bus.drives.get();
-    bus.master = std::make_unique<CanOpenMaster>(SocketCanTransport(UniqueFd(fds[0]), "sim-can",
-                                                                    [drives] {
-                                                                        drives->restoreBus();
-                                                                        return true;
-                                                                    }),
-                                                 settings);
+    auto [masterEnd, drivesEnd] = InProcessCanEnd::link("sim-can", "sim-drives");
+    bus.drivesEnd = drivesEnd->duplicate();
+    bus.drives = std::make_unique<Cia402Simulator>(std::move(drivesEnd), settings.firstNode, model);
+    Cia402Simulator* drives = bus.drives.get();  // owned by the bus with the master: it outlives the master
+    masterEnd->setRestarter([drives] {
+        drives->restoreBus();
+        return true;
+    });
+    bus.master = std::make_unique<CanOpenMaster>(std::move(masterEnd), settings);
     return bus;
 }
 
@@ -67,8 +58,9 @@ std::unique_ptr<RobotDrives> makeRobotDrives(const config::Config& config) {
     const CanOpenSettings settings = canOpenSettingsFromConfig(config);
     const std::string backend = config.getString("devices.robot.backend");
     if (backend == "socketcan") {
-        return std::make_unique<CanOpenMaster>(
-            SocketCanTransport::open(config.getString("devices.robot.can_interface")), settings);
+        return std::make_unique<CanOpenMaster>(std::make_unique<SocketCanTransport>(SocketCanTransport::open(
+                                                   config.getString("devices.robot.can_interface"))),
+                                               settings);
     }
     if (backend == "sim") {
         return std::make_unique<SimulatedDrives>(settings.countsPerUnit);

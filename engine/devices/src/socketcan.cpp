@@ -83,14 +83,10 @@ bool SocketCanTransport::restart() {
     return restarter_ && restarter_();
 }
 
-std::uint32_t SocketCanTransport::takeKernelDrops() noexcept {
+std::uint32_t SocketCanTransport::takeDrops() noexcept {
     const std::uint32_t n = kernelDropsSeen_ - kernelDropsTaken_;
     kernelDropsTaken_ = kernelDropsSeen_;
     return n;
-}
-
-CanIoStatus SocketCanTransport::send(const can_frame& frame) noexcept {
-    return send(std::span<const can_frame>(&frame, 1)).status;
 }
 
 SocketCanTransport::SendResult SocketCanTransport::send(std::span<const can_frame> frames) noexcept {

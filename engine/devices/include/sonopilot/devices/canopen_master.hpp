@@ -18,12 +18,13 @@
 #include <array>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <span>
 
+#include "sonopilot/devices/can_transport.hpp"
 #include "sonopilot/devices/canopen.hpp"
 #include "sonopilot/devices/robot.hpp"
-#include "sonopilot/devices/socketcan.hpp"
 
 namespace sonopilot::config {
 class Config;
@@ -51,9 +52,9 @@ class CanOpenMaster final : public RobotDrives {
 public:
     static constexpr int kDrives = 6;
 
-    explicit CanOpenMaster(SocketCanTransport bus, CanOpenSettings settings = {});
+    explicit CanOpenMaster(std::unique_ptr<CanTransport> bus, CanOpenSettings settings = {});
 
-    [[nodiscard]] std::string backend() const override { return "canopen:" + bus_.name(); }
+    [[nodiscard]] std::string backend() const override { return "canopen:" + bus_->name(); }
     void enable(double nowS) override;
     void quickStop(const std::string& reason, double nowS) override;
     [[nodiscard]] RobotFeedback read(double nowS) override;
@@ -113,7 +114,7 @@ private:
         return state_ == RobotState::Enabling || state_ == RobotState::Enabled;
     }
 
-    SocketCanTransport bus_;
+    std::unique_ptr<CanTransport> bus_;  ///< never null
     CanOpenSettings settings_;
     std::array<Axis, kDrives> axes_{};
     RobotState state_ = RobotState::Disabled;

@@ -1,7 +1,7 @@
 #pragma once
-// Six CiA 402 servo drives on the far end of a CAN descriptor: the bench a lab would put on the bus before
-// the robot, and the drive model of the virtual patient's robot plant (`devices.robot.backend =
-// canopen-sim`).
+// Six CiA 402 servo drives on the far end of a CAN transport (a SocketCAN socket or the in-process link): the
+// bench a lab would put on the bus before the robot, and the drive model of the virtual patient's robot plant
+// (`devices.robot.backend = canopen-sim`).
 //
 // Each drive has an object dictionary with the objects the master configures, NMT states with a boot-up
 // message, a heartbeat producer and a consumer of the master's heartbeat, SDO expedited server with abort
@@ -9,7 +9,7 @@
 // EMCY on a fault, and cyclic synchronous position mode: on each SYNC the latched target is followed through
 // a first-order lag with a speed limit, and the actual position is reported in whole encoder counts.
 //
-// It is driven by pump(now): it reads every frame waiting on its descriptor and answers. Time is the
+// It is driven by pump(now): it reads every frame waiting on its transport and answers. Time is the
 // caller's, so the same code runs on a virtual clock in closed-loop tests and on the steady clock on a bench.
 
 #include <algorithm>
@@ -17,11 +17,12 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <span>
 #include <vector>
 
+#include "sonopilot/devices/can_transport.hpp"
 #include "sonopilot/devices/canopen.hpp"
-#include "sonopilot/devices/socketcan.hpp"
 
 namespace sonopilot::devices {
 
@@ -47,7 +48,7 @@ public:
     static constexpr int kDrives = 6;
 
     /// Drives with node-ids firstNode .. firstNode + 5, reading and writing `bus`.
-    Cia402Simulator(SocketCanTransport bus, std::uint8_t firstNode = 1, DriveModel model = {});
+    Cia402Simulator(std::unique_ptr<CanTransport> bus, std::uint8_t firstNode = 1, DriveModel model = {});
 
     /// Handles every waiting frame, produces heartbeats and checks the master's heartbeat at time nowS.
     void pump(double nowS);
@@ -110,7 +111,7 @@ private:
     void send(const can_frame& f);
     void send(std::span<const can_frame> frames);  ///< in one batch; nothing passes a bus-off controller
 
-    SocketCanTransport bus_;
+    std::unique_ptr<CanTransport> bus_;  ///< never null
     DriveModel model_;
     std::array<Drive, kDrives> drives_{};
     std::vector<Received> received_;

@@ -1,23 +1,25 @@
 #pragma once
-// The whole CANopen path with simulated drives: a CanOpenMaster and a Cia402Simulator joined by a
-// socketpair(AF_UNIX, SOCK_SEQPACKET) that carries real struct can_frame bytes, as a SocketCAN socket does.
-// This is `devices.robot.backend = canopen-sim`: the engine drives the master exactly as it would drive real
-// drives.
+// The whole CANopen path with simulated drives: a CanOpenMaster and a Cia402Simulator joined by an
+// in-process link (in_process_can.hpp) that carries real struct can_frame bytes, one frame a message, as a
+// SocketCAN socket does. This is `devices.robot.backend = canopen-sim`: the engine drives the master exactly
+// as it would drive real drives; only the kernel's socket is left out (SocketCanTransport has its own tests,
+// over a socketpair).
 
 #include <memory>
 
 #include "sonopilot/devices/canopen_master.hpp"
 #include "sonopilot/devices/cia402_simulator.hpp"
 #include "sonopilot/devices/device_status.hpp"
+#include "sonopilot/devices/in_process_can.hpp"
 
 namespace sonopilot::devices {
 
 struct SimulatedCanBus {
     std::unique_ptr<Cia402Simulator> drives;
     std::unique_ptr<CanOpenMaster> master;
-    UniqueFd drivesEnd;  ///< a second descriptor on the drives' end, for writing raw bytes at the master
+    std::unique_ptr<InProcessCanEnd>
+        drivesEnd;  ///< a second end on the drives' side, for raw bytes at the master
 
-    /// Throws DeviceError when the socket pair cannot be made.
     [[nodiscard]] static SimulatedCanBus make(const CanOpenSettings& settings = {}, DriveModel model = {});
 
     /// One control cycle at nowS: the master reads, writes `setpoints` (or holds the actual positions while

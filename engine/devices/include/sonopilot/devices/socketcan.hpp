@@ -18,6 +18,7 @@
 
 #include <linux/can.h>
 
+#include "sonopilot/devices/can_transport.hpp"
 #include "sonopilot/devices/device_status.hpp"
 
 namespace sonopilot::devices {
@@ -41,15 +42,7 @@ private:
     int fd_ = -1;
 };
 
-enum class CanIoStatus {
-    Ok,
-    Timeout,    ///< nothing arrived within the timeout
-    Malformed,  ///< a message of the wrong size arrived; it was dropped
-    Closed,     ///< the peer closed the descriptor
-    Error,      ///< the OS reported an error (see errno)
-};
-
-class SocketCanTransport {
+class SocketCanTransport final : public CanTransport {
 public:
     /// Opens and binds a raw CAN socket on `interfaceName`, with error frames enabled. Throws DeviceError
     /// naming the interface and the OS error (EAFNOSUPPORT where the kernel has no CAN family, ENODEV for a
@@ -60,30 +53,27 @@ public:
     /// does (none: restart() fails).
     SocketCanTransport(UniqueFd fd, std::string name, std::function<bool()> restarter = {}) noexcept;
 
-    /// What a batch send did: how many frames left, in order, and the status of the first that did not.
-    struct SendResult {
-        CanIoStatus status = CanIoStatus::Ok;
-        std::size_t sent = 0;
-    };
+    ~SocketCanTransport() override = default;
+    SocketCanTransport(SocketCanTransport&&) noexcept = default;
+    SocketCanTransport& operator=(SocketCanTransport&&) noexcept = default;
+
     static constexpr std::size_t kBatch = 16;  ///< frames per system call, either way
 
-    [[nodiscard]] CanIoStatus send(const can_frame& frame) noexcept;
+    using CanTransport::send;
     /// Sends the frames in order, kBatch per system call; stops at the first the OS does not take.
-    [[nodiscard]] SendResult send(std::span<const can_frame> frames) noexcept;
+    [[nodiscard]] SendResult send(std::span<const can_frame> frames) noexcept override;
     /// The next received frame. Frames already read in a batch come first; otherwise waits up to `timeout`
     /// (zero: only what is queued now) and reads what is queued.
-    [[nodiscard]] CanIoStatus receive(can_frame& frame, std::chrono::milliseconds timeout) noexcept;
-    /// receive(frame, 0) for a loop that drains the queue once a cycle, until Timeout: a batch that read
-    /// fewer than kBatch frames emptied the queue, so once its frames are taken the next call says Timeout
-    /// without a system call (on the virtual patient a third of a control cycle's). A frame that arrived in
-    /// between is the next drain's.
-    [[nodiscard]] CanIoStatus receiveQueued(can_frame& frame) noexcept;
-    [[nodiscard]] const std::string& name() const noexcept { return name_; }
-    /// Restarts a bus-off controller: libsocketcan's can_do_restart for a named interface (needs
-    /// CAP_NET_ADMIN), the given restarter for a descriptor. Returns false when it could not.
-    [[nodiscard]] bool restart();
+    [[nodiscard]] CanIoStatus receive(can_frame& frame, std::chrono::milliseconds timeout) noexcept override;
+    /// A batch that read fewer than kBatch frames emptied the queue, so once its frames are taken the next
+    /// call says Timeout without a system call.
+    [[nodiscard]] CanIoStatus receiveQueued(can_frame& frame) noexcept override;
+    [[nodiscard]] const std::string& name() const noexcept override { return name_; }
+    /// libsocketcan's can_do_restart for a named interface (needs CAP_NET_ADMIN), the given restarter for a
+    /// descriptor.
+    [[nodiscard]] bool restart() override;
     /// Frames the kernel dropped from this socket's receive queue since the last call (SO_RXQ_OVFL).
-    [[nodiscard]] std::uint32_t takeKernelDrops() noexcept;
+    [[nodiscard]] std::uint32_t takeDrops() noexcept override;
 
     /// The status the self-check reports: opens the interface and closes it again.
     [[nodiscard]] static DeviceStatus probe(const std::string& interfaceName);
