@@ -235,6 +235,43 @@ private slots:
         QCOMPARE(f.showsCcaAt(f.ccaDepthMm + depthOffMm), cca);
     }
 
+    // The vertebra under a deep image: a bright surface where the anatomy puts it, and its acoustic shadow
+    // below, a few percent of the tissue above it.
+    void theVertebraShowsItsSurfaceAndShadowsWhatLiesBelow() {
+        Subject s;
+        ProbeSpec spec;
+        spec.depthMm = 60.0;
+        BModeRenderer renderer(spec);
+        const auto& f = renderer.render(s, probeOverCca(s, 0.0, -0.5), 0.0);
+        const Anatomy a = anatomyAt(s, 0.0, f.indentationMm);
+        const double mmPerRow = spec.pixelMm();
+        const cv::Rect area = f.imageArea;
+        const cv::Mat centre =
+            f.envelope(cv::Rect(area.x + area.width * 2 / 5, 0, area.width / 5, area.height));
+        cv::Mat rowMeans;
+        cv::reduce(centre, rowMeans, 1, cv::REDUCE_AVG, CV_64F);
+        const auto rowAt = [&](double depthMm) {
+            return std::clamp(static_cast<int>(depthMm / mmPerRow), 0, area.height - 1);
+        };
+        const auto meanOver = [&](double fromMm, double toMm) {
+            return cv::mean(rowMeans.rowRange(rowAt(fromMm), rowAt(toMm)))[0];
+        };
+        const int below = rowAt(f.ccaDepthMm + a.ccaLumenRadiusMm + 3.0);
+        cv::Point peak;
+        cv::minMaxLoc(rowMeans.rowRange(below, area.height), nullptr, nullptr, nullptr, &peak);
+        const double surfaceMm = (below + peak.y + 0.5) * mmPerRow;
+        const double expectedMm = a.boneDepthMm - f.indentationMm;
+        QVERIFY2(std::abs(surfaceMm - expectedMm) < 3.0,
+                 qPrintable(QString("surface at %1 mm, the anatomy's at %2").arg(surfaceMm).arg(expectedMm)));
+        const double tissue = meanOver(surfaceMm - 6.0, surfaceMm - 2.0);
+        const double surface = rowMeans.at<double>(below + peak.y);
+        const double shadow = meanOver(surfaceMm + 2.0, surfaceMm + 8.0);
+        qInfo("bone surface %.1f mm: tissue above %.3g, surface %.3g, shadow %.3g", surfaceMm, tissue,
+              surface, shadow);
+        QVERIFY(surface > 2.0 * tissue);
+        QVERIFY(shadow < 0.2 * tissue);
+    }
+
     void noContactIsBlack() {
         Subject s;
         BModeRenderer renderer;

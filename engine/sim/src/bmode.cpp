@@ -141,6 +141,51 @@ inline double eval(const Quadric::Line& l, double t) {
     return (l.a * t + l.b) * t + l.c;
 }
 
+// The squared radii from the artery's axis where its layers end: lumen, intima, media, adventitia.
+struct ArteryLayers {
+    double lumen2;
+    double intima2;
+    double media2;
+    double adventitia2;
+};
+
+// Samples from..to of a beam line near the artery (no air or bone there): each sample's layer by its squared
+// radius rc2 from the axis (kept for the specular echoes), its echo scaled by shadow, gain[i] and the diffuse
+// backscatter; `tissue` outside the artery. Built for AVX2 as well (compares and selects: the same results).
+__attribute__((target_clones("avx2", "default"))) void arteryRun(
+    const double* __restrict depth, const float* __restrict gain, int from, int to, Quadric::Line ccaLine,
+    ArteryLayers layers, float tissue, float shadow, float diffuse, float* __restrict amp,
+    double* __restrict rc2) {
+    for (int i = from; i < to; ++i) {
+        const double r2 = eval(ccaLine, depth[i]);
+        const float a = r2 < layers.lumen2        ? kBlood
+                        : r2 < layers.intima2     ? kIntima
+                        : r2 < layers.media2      ? kMedia
+                        : r2 < layers.adventitia2 ? kAdventitia
+                                                  : tissue;
+        amp[i] = shadow * gain[i] * a * diffuse;
+        rc2[i] = r2;
+    }
+}
+
+// Samples from..to of a beam line in the sternocleidomastoid: its fascicles, striations parallel to the skin
+// (at the radius sqrt(q) from the neck's axis, q along the line), each sample's echo scaled by shadow,
+// gain[i] and the diffuse backscatter.
+// Built for AVX2 as well, where the square root and the floor vectorise (to the same results: no fused
+// multiply-adds under ISO C++, and both are exact).
+__attribute__((target_clones("avx2", "default"))) void muscleRun(const double* __restrict depth,
+                                                                 const float* __restrict gain, int from,
+                                                                 int to, Quadric::Line neckLine, float shadow,
+                                                                 float diffuse, float* __restrict amp,
+                                                                 float* __restrict spec) {
+    for (int i = from; i < to; ++i) {
+        const float m =
+            kMuscle * (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, depth[i])) * kInvStriationMm));
+        amp[i] = shadow * gain[i] * m * diffuse;
+        spec[i] = 0.0F;
+    }
+}
+
 // The depths along a beam line where a quadric is below `level`: an interval, since q is convex along a line.
 struct Interval {
     double lo = 0.0;
@@ -324,6 +369,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     beamDepth_.resize(static_cast<std::size_t>(h));
     beamAmp_.resize(static_cast<std::size_t>(h));
     beamSpec_.resize(static_cast<std::size_t>(h));
+    beamRc2_.resize(static_cast<std::size_t>(h));
     frame_.imageArea = area;
 
     const Eigen::Isometry3d& t = pose.patientFromProbe;
@@ -372,8 +418,10 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                         : std::isfinite(rigidFromMm) ? rigidFromMm + rOuterMm
                                                      : ccaTopMm + rOuterMm;
     receiveGain_.resize(static_cast<std::size_t>(h));
+    rowDepth_.resize(static_cast<std::size_t>(h));
     for (int v = 0; v < h; ++v) {
         const double d = (v + 0.5) * dz;
+        rowDepth_[static_cast<std::size_t>(v)] = d;
         const double receive = std::pow(10.0, (receiveGainDb_ + receiveTgcDbPerCm_ * d / 10.0) / 20.0);
         receiveGain_[static_cast<std::size_t>(v)] = static_cast<float>(receive);
         rowGain_[static_cast<std::size_t>(v)] =
@@ -392,7 +440,20 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const double rI = rL + 0.1;
     const double rMa = rL + a.imtMm;
     const double rOut = rMa + a.adventitiaMm;
+    const ArteryLayers layers{rL * rL, rI * rI, rMa * rMa, rOut * rOut};
     const double invSpecularWidth = 1.0 / (0.6 * dz);
+    // The squared radii of the interfaces' specular bands (|rho - r| < 3 widths), each widened by 1% of its
+    // half-width: a sample outside both cannot pass the exact test on rho, whatever the rounding.
+    const double bandHalfMm = 1.01 * 3.0 / invSpecularWidth;
+    const auto bandOf = [bandHalfMm](double radius) {
+        return std::array<double, 2>{std::pow(std::max(0.0, radius - bandHalfMm), 2),
+                                     std::pow(radius + bandHalfMm, 2)};
+    };
+    const std::array<double, 2> liBand = bandOf(rL);
+    const std::array<double, 2> maBand = bandOf(rMa);
+    const auto nearInterface = [&liBand, &maBand](double rc2) {
+        return (rc2 > liBand[0] && rc2 < liBand[1]) || (rc2 > maBand[0] && rc2 < maBand[1]);
+    };
     const Quadric neck = tube(a.neckAxisPoint, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), 1.0, 1.0);
     const Quadric cca = tube(a.ccaCentre, a.ccaAxis, Eigen::Vector3d::UnitX(), 1.0, 1.0);
     const Eigen::Vector3d u = a.ccaAxis.normalized();
@@ -459,13 +520,35 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         Segment segment = describeSegment(inside);
         const double g0 = (face - a.ccaCentre).dot(zPerp);
         const double g1 = zAxis.dot(zPerp);
+        // Specular echoes of the artery's two interfaces at squared radius rc2 and depth dp, strongest where
+        // they face the beam; 0 away from both (most samples near the artery: no square root for them).
+        const auto specularEcho = [&](double rc2, double dp) {
+            if (!nearInterface(rc2)) {
+                return 0.0F;
+            }
+            const double rho = std::sqrt(rc2);
+            const double li = (rho - rL) * invSpecularWidth;
+            const double ma = (rho - rMa) * invSpecularWidth;
+            if (std::abs(li) >= 3.0 && std::abs(ma) >= 3.0) {
+                return 0.0F;
+            }
+            const double cosTheta = std::min(1.0, std::abs(g0 + dp * g1) / std::max(1e-6, rho));
+            const double away = 2.0 * (1.0 - cosTheta) / (kSpecularWidthRad * kSpecularWidthRad);
+            if (away >= kNegligibleExponent) {  // the interface faces away: no echo
+                return 0.0F;
+            }
+            const double echo = (std::abs(li) < 3.0 ? kSpecularLi * std::exp(-li * li) : 0.0) +
+                                (std::abs(ma) < 3.0 ? kSpecularMa * std::exp(-ma * ma) : 0.0);
+            return static_cast<float>(std::exp(-away) * echo);
+        };
         float shadow = 1.0F;
         bool inAir = false;
         bool inBone = false;
         // Where each sample's tissue was before the probe pressed it (tissue moves along the beam).
         const float* decay = rowGain_.data() + h;
         for (int v = 0; v < h; ++v) {
-            beamDepth_[static_cast<std::size_t>(v)] = (v + 0.5) * dz - indentation * decay[v];
+            beamDepth_[static_cast<std::size_t>(v)] =
+                rowDepth_[static_cast<std::size_t>(v)] - indentation * decay[v];
         }
         // Runs of samples between boundaries share a tissue; plain tissue and muscle have loops of their own.
         int v = 0;
@@ -483,12 +566,30 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                 }
             } else if (segment.muscle &&
                        !segment.bone) {  // describeSegment: no muscle near the CCA or in air
+                muscleRun(beamDepth_.data(), gainAt, v, end, neckLine, shadow, diffuse, beamAmp_.data(),
+                          beamSpec_.data());
+            } else if (segment.nearCca && !segment.air && !segment.bone) {
+                // Near the artery: the layers in one pass, then the specular echoes, which most samples lack.
+                arteryRun(beamDepth_.data(), gainAt, v, end, ccaLine, layers, segment.amp, shadow, diffuse,
+                          beamAmp_.data(), beamRc2_.data());
                 for (int i = v; i < end; ++i) {
-                    // The sternocleidomastoid's fascicles: striations parallel to the skin.
-                    const double dp = beamDepth_[static_cast<std::size_t>(i)];
-                    const float amp =
-                        kMuscle * (0.4F + 1.2F * striation(std::sqrt(eval(neckLine, dp)) * kInvStriationMm));
-                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * amp * diffuse;
+                    const auto k = static_cast<std::size_t>(i);
+                    beamSpec_[k] = shadow * gainAt[i] * specularEcho(beamRc2_[k], beamDepth_[k]);
+                }
+            } else if (segment.bone && !segment.nearCca && !segment.air) {
+                // Bone, down to the image's foot in a deep image: its surface's echo on the first sample, the
+                // shadow behind it (as the loop below does, without its per-sample tests).
+                int i = v;
+                if (i < end && !inBone) {
+                    const float level = shadow * gainAt[i];
+                    beamAmp_[static_cast<std::size_t>(i)] = level * kDeep * diffuse;
+                    beamSpec_[static_cast<std::size_t>(i)] = level * kBoneSurface;
+                    inBone = true;
+                    shadow = kShadow;
+                    ++i;
+                }
+                for (; i < end; ++i) {
+                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * kDeep * diffuse;
                     beamSpec_[static_cast<std::size_t>(i)] = 0.0F;
                 }
             } else {
@@ -511,22 +612,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                         } else if (rc2 < rOut * rOut) {
                             amp = kAdventitia;
                         }
-                        // Specular echoes of the two interfaces, strongest where they face the beam.
-                        const double rho = std::sqrt(rc2);
-                        const double li = (rho - rL) * invSpecularWidth;
-                        const double ma = (rho - rMa) * invSpecularWidth;
-                        if (std::abs(li) < 3.0 || std::abs(ma) < 3.0) {
-                            const double cosTheta =
-                                std::min(1.0, std::abs(g0 + dp * g1) / std::max(1e-6, rho));
-                            const double away =
-                                2.0 * (1.0 - cosTheta) / (kSpecularWidthRad * kSpecularWidthRad);
-                            if (away < kNegligibleExponent) {  // else the interface faces away: no echo
-                                const double echo =
-                                    (std::abs(li) < 3.0 ? kSpecularLi * std::exp(-li * li) : 0.0) +
-                                    (std::abs(ma) < 3.0 ? kSpecularMa * std::exp(-ma * ma) : 0.0);
-                                spec += static_cast<float>(std::exp(-away) * echo);
-                            }
-                        }
+                        spec += specularEcho(rc2, dp);
                     }
                     if (segment.bone) {
                         if (!inBone) {

@@ -93,8 +93,7 @@ void PointSpread::configure(std::vector<float> axial, std::vector<float> lateral
     samples_ = samples;
     padded_.assign(2 * static_cast<std::size_t>(samples_ + 2 * axialHalf()), 0.0F);
     line_.assign(2 * static_cast<std::size_t>(samples_), 0.0F);
-    image_.assign(2 * static_cast<std::size_t>(samples_) * static_cast<std::size_t>(beams_), 0.0F);
-    across_.assign(2 * static_cast<std::size_t>(beams_ + 2 * lateralHalf()), 0.0F);
+    image_.assign(rowStride() * static_cast<std::size_t>(samples_), 0.0F);
     out_.assign(2 * static_cast<std::size_t>(beams_), 0.0F);
 }
 
@@ -118,9 +117,10 @@ void PointSpread::clearBeam(int beam) {
 }
 
 void PointSpread::layIntoRows(int beam) {
-    // A complex value to each row (the next beams fill the rest of their cache lines).
-    float* to = image_.data() + 2 * static_cast<std::size_t>(beam);
-    const auto stride = 2 * static_cast<std::size_t>(beams_);
+    // A complex value to each row (the next beams fill the rest of their cache lines), after the row's
+    // border.
+    float* to = image_.data() + 2 * static_cast<std::size_t>(lateralHalf() + beam);
+    const std::size_t stride = rowStride();
     for (int v = 0; v < samples_; ++v) {
         std::memcpy(to + stride * static_cast<std::size_t>(v), line_.data() + 2 * v, 2 * sizeof(float));
     }
@@ -131,10 +131,9 @@ const float* PointSpread::row(int row) {
         throw UsageError("an image row outside the point-spread function's field");
     }
     const int half = lateralHalf();
-    const float* from = image_.data() + 2 * static_cast<std::size_t>(beams_) * static_cast<std::size_t>(row);
-    std::copy_n(from, 2 * beams_, across_.data() + 2 * half);
-    reflectBorders(across_.data() + 2 * half, beams_, half);
-    convolve(across_.data(), lateral_.data(), static_cast<int>(lateral_.size()), 2 * beams_, out_.data());
+    float* line = image_.data() + rowStride() * static_cast<std::size_t>(row);
+    reflectBorders(line + 2 * half, beams_, half);  // in place: each row has room for its borders
+    convolve(line, lateral_.data(), static_cast<int>(lateral_.size()), 2 * beams_, out_.data());
     return out_.data();
 }
 

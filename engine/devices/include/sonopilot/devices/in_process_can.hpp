@@ -2,7 +2,7 @@
 // An in-process CAN link: two ends that carry one struct can_frame per message, in order, as a
 // socketpair(AF_UNIX, SOCK_SEQPACKET) does, but without the kernel. The simulated bus
 // (`devices.robot.backend = canopen-sim`) joins the CANopen master and the six simulated drives with it: over
-// a socketpair the four system calls of each 5 ms cycle were a quarter of a headless scan's wall time.
+// a socketpair the four system calls of each 5 ms cycle took about a tenth of a headless scan's wall time.
 //
 // It keeps a socket's behaviour where the master can see it: a message keeps its size (so that a test can put
 // malformed bytes on the link, and the receiver reports them), each direction holds at most kCapacity

@@ -77,10 +77,12 @@ private:
     detail::PointSpread psf_;  // the complex field, written a beam at a time and blurred
     std::vector<float> rowGain_;
     std::vector<float> receiveGain_;  // per row: the receive gain set on the scanner, for the noise
+    std::vector<double> rowDepth_;    // per row: its depth below the face (mm)
 
     std::vector<double> beamDepth_;     // per beam line: each sample's undeformed depth
     std::vector<float> beamAmp_;        // its scattering amplitude (gain, attenuation and shadow applied)
     std::vector<float> beamSpec_;       // its coherent (specular) echo
+    std::vector<double> beamRc2_;       // near the artery: its squared radius from the artery's axis
     std::vector<float> noise_;          // the electronic noise table, complex values interleaved
     std::vector<std::int32_t> logLut_;  // grey levels indexed by a float's top 17 bits, lutFirst_ to lutLast_
     std::int32_t lutFirst_ = 0;

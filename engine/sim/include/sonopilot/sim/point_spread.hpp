@@ -4,8 +4,9 @@
 // the borders reflected (OpenCV's BORDER_REFLECT_101).
 //
 // The renderer writes the field a beam line at a time and reads the blurred image a row at a time. The axial
-// pass runs on each beam while it is in the cache and lays it into the image's rows; the lateral pass runs on
-// each row as it is read, into a buffer that stays in the cache. So the field crosses memory twice, once
+// pass runs on each beam while it is in the cache and lays it into the image's rows, which have room for
+// their reflected borders; the lateral pass runs on each row in place as it is read, into a buffer that stays
+// in the cache. So the field crosses memory twice, once
 // each way: through OpenCV (filter, then transpose) it crossed five times, and that was over a third of the
 // renderer's time.
 
@@ -33,6 +34,10 @@ public:
 private:
     [[nodiscard]] int axialHalf() const { return static_cast<int>(axial_.size() / 2); }
     [[nodiscard]] int lateralHalf() const { return static_cast<int>(lateral_.size() / 2); }
+    /// Floats from one image row to the next: its beams and the lateral pass's reflected borders.
+    [[nodiscard]] std::size_t rowStride() const {
+        return 2 * static_cast<std::size_t>(beams_ + 2 * lateralHalf());
+    }
     void checkBeam(int beam) const;
     void layIntoRows(int beam);  // line_ as beam line `beam` of image_
 
@@ -42,9 +47,8 @@ private:
     int samples_ = 0;
     std::vector<float> padded_;  // one beam's field with its reflected borders
     std::vector<float> line_;    // that beam after the axial pass
-    std::vector<float> image_;   // every beam after the axial pass, row by row (samples_ rows of beams_)
-    std::vector<float> across_;  // one row with its reflected borders
-    std::vector<float> out_;     // that row after the lateral pass
+    std::vector<float> image_;  // every beam after the axial pass, row by row, each with room for its borders
+    std::vector<float> out_;    // that row after the lateral pass
 };
 
 }  // namespace sonopilot::sim::detail
