@@ -171,8 +171,8 @@ __attribute__((target_clones("avx2", "default"))) void arteryRun(
 // Samples from..to of a beam line in the sternocleidomastoid: its fascicles, striations parallel to the skin
 // (at the radius sqrt(q) from the neck's axis, q along the line), each sample's echo scaled by shadow,
 // gain[i] and the diffuse backscatter.
-// Built for AVX2 as well, where the square root and the floor vectorise (to the same results: no fused
-// multiply-adds under ISO C++, and both are exact).
+// Built for AVX2 as well, where the square root and the floor vectorise (to the same results: GCC in ISO C++
+// mode, -std=c++20, contracts nothing into fused multiply-adds, and both are exact).
 __attribute__((target_clones("avx2", "default"))) void muscleRun(const double* __restrict depth,
                                                                  const float* __restrict gain, int from,
                                                                  int to, Quadric::Line neckLine, float shadow,
