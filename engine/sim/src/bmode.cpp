@@ -141,6 +141,29 @@ inline double eval(const Quadric::Line& l, double t) {
     return (l.a * t + l.b) * t + l.c;
 }
 
+// Each sample's undeformed depth along a beam line: depth[v] = row[v] - indentation * decay[v] (tissue
+// moves along the beam as the probe presses it). Built for AVX2 as well.
+__attribute__((target_clones("avx2", "default"))) void undeformedDepths(const double* __restrict row,
+                                                                        const float* __restrict decay,
+                                                                        double indentation, int n,
+                                                                        double* __restrict depth) {
+    for (int v = 0; v < n; ++v) {
+        depth[v] = row[v] - indentation * decay[v];
+    }
+}
+
+// Samples from..to of plain tissue (echo `tissue`, no specular echo), scaled by shadow, gain[i] and the
+// diffuse backscatter. Built for AVX2 as well.
+__attribute__((target_clones("avx2", "default"))) void tissueRun(const float* __restrict gain, int from,
+                                                                 int to, float tissue, float shadow,
+                                                                 float diffuse, float* __restrict amp,
+                                                                 float* __restrict spec) {
+    for (int i = from; i < to; ++i) {
+        amp[i] = shadow * gain[i] * tissue * diffuse;
+        spec[i] = 0.0F;
+    }
+}
+
 // The squared radii from the artery's axis where its layers end: lumen, intima, media, adventitia.
 struct ArteryLayers {
     double lumen2;
@@ -546,10 +569,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         bool inBone = false;
         // Where each sample's tissue was before the probe pressed it (tissue moves along the beam).
         const float* decay = rowGain_.data() + h;
-        for (int v = 0; v < h; ++v) {
-            beamDepth_[static_cast<std::size_t>(v)] =
-                rowDepth_[static_cast<std::size_t>(v)] - indentation * decay[v];
-        }
+        undeformedDepths(rowDepth_.data(), decay, indentation, h, beamDepth_.data());
         // Runs of samples between boundaries share a tissue; plain tissue and muscle have loops of their own.
         int v = 0;
         while (v < h) {
@@ -560,10 +580,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                 std::lower_bound(beamDepth_.begin() + v, beamDepth_.begin() + h, nextT) - beamDepth_.begin());
             const float* gainAt = rowGain_.data();
             if (!segment.muscle && !segment.nearCca && !segment.air && !segment.bone) {
-                for (int i = v; i < end; ++i) {
-                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * segment.amp * diffuse;
-                    beamSpec_[static_cast<std::size_t>(i)] = 0.0F;
-                }
+                tissueRun(gainAt, v, end, segment.amp, shadow, diffuse, beamAmp_.data(), beamSpec_.data());
             } else if (segment.muscle &&
                        !segment.bone) {  // describeSegment: no muscle near the CCA or in air
                 muscleRun(beamDepth_.data(), gainAt, v, end, neckLine, shadow, diffuse, beamAmp_.data(),
@@ -588,10 +605,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                     shadow = kShadow;
                     ++i;
                 }
-                for (; i < end; ++i) {
-                    beamAmp_[static_cast<std::size_t>(i)] = shadow * gainAt[i] * kDeep * diffuse;
-                    beamSpec_[static_cast<std::size_t>(i)] = 0.0F;
-                }
+                tissueRun(gainAt, i, end, kDeep, shadow, diffuse, beamAmp_.data(), beamSpec_.data());
             } else {
                 for (int i = v; i < end; ++i) {
                     const double dp = beamDepth_[static_cast<std::size_t>(i)];
