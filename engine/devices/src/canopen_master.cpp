@@ -5,9 +5,8 @@
 
 #include <linux/can/error.h>
 
-#include "sonopilot/core/errors.hpp"
-
 #include "sonopilot/core/config.hpp"
+#include "sonopilot/core/errors.hpp"
 #include "sonopilot/core/log.hpp"
 
 namespace sonopilot::devices {

@@ -172,21 +172,25 @@ struct ArteryLayers {
     double adventitia2;
 };
 
+// The diffuse echo at squared radius r2 from the artery's axis: its layer's, or `tissue` outside it.
+inline float arteryEcho(double r2, const ArteryLayers& layers, float tissue) {
+    return r2 < layers.lumen2        ? kBlood
+           : r2 < layers.intima2     ? kIntima
+           : r2 < layers.media2      ? kMedia
+           : r2 < layers.adventitia2 ? kAdventitia
+                                     : tissue;
+}
+
 // Samples from..to of a beam line near the artery (no air or bone there): each sample's layer by its squared
 // radius rc2 from the axis (kept for the specular echoes), its echo scaled by shadow, gain[i] and the diffuse
-// backscatter; `tissue` outside the artery. Built for AVX2 as well (compares and selects: the same results).
+// backscatter. Built for AVX2 as well (compares and selects: the same results).
 __attribute__((target_clones("avx2", "default"))) void arteryRun(
     const double* __restrict depth, const float* __restrict gain, int from, int to, Quadric::Line ccaLine,
     ArteryLayers layers, float tissue, float shadow, float diffuse, float* __restrict amp,
     double* __restrict rc2) {
     for (int i = from; i < to; ++i) {
         const double r2 = eval(ccaLine, depth[i]);
-        const float a = r2 < layers.lumen2        ? kBlood
-                        : r2 < layers.intima2     ? kIntima
-                        : r2 < layers.media2      ? kMedia
-                        : r2 < layers.adventitia2 ? kAdventitia
-                                                  : tissue;
-        amp[i] = shadow * gain[i] * a * diffuse;
+        amp[i] = shadow * gain[i] * arteryEcho(r2, layers, tissue) * diffuse;
         rc2[i] = r2;
     }
 }
@@ -570,7 +574,8 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         // Where each sample's tissue was before the probe pressed it (tissue moves along the beam).
         const float* decay = rowGain_.data() + h;
         undeformedDepths(rowDepth_.data(), decay, indentation, h, beamDepth_.data());
-        // Runs of samples between boundaries share a tissue; plain tissue and muscle have loops of their own.
+        // Runs of samples between boundaries share a tissue; plain tissue, muscle, the artery and bone have
+        // loops of their own, and the rarer mixes (air or bone with the artery) the general loop below.
         int v = 0;
         while (v < h) {
             // The undeformed depth grows strictly with the row (the decay never grows), so the run ends at
@@ -617,15 +622,7 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
                     }
                     if (segment.nearCca) {
                         const double rc2 = eval(ccaLine, dp);
-                        if (rc2 < rL * rL) {
-                            amp = kBlood;
-                        } else if (rc2 < rI * rI) {
-                            amp = kIntima;
-                        } else if (rc2 < rMa * rMa) {
-                            amp = kMedia;
-                        } else if (rc2 < rOut * rOut) {
-                            amp = kAdventitia;
-                        }
+                        amp = arteryEcho(rc2, layers, amp);
                         spec += specularEcho(rc2, dp);
                     }
                     if (segment.bone) {
