@@ -58,6 +58,10 @@ public:
                           tr("frame, sweep: the transmit frequency in MHz, within the probe's band (a "
                              "scan's frequency_mhz; default: the preset's)."),
                           tr("MHz")});
+        parser.addOption({"depth",
+                          tr("frame, sweep: the imaging depth in mm, the image's height (a scan's deep "
+                             "search sets it; default: the preset's)."),
+                          tr("mm")});
         parser.addOption(
             {"frames", tr("rgbd: frames to write at 30 frames/s (1-10000)."), tr("n"), QStringLiteral("30")});
         parser.addOption({"posture", tr("rgbd: lying (a ceiling camera) or sitting (a tripod camera)."),
@@ -139,7 +143,17 @@ private:
             throw UsageError("--receive: '" + text +
                              "' is not gain,tgc in dB (|gain| <= 60) and dB/cm (|tgc| <= 30)");
         }
-        sim::BModeRenderer renderer;
+        sim::ProbeSpec spec;
+        if (parser.isSet("depth")) {
+            bool ok = false;
+            spec.depthMm = parser.value("depth").toDouble(&ok);
+            if (!ok || !(spec.depthMm >= sim::ProbeSpec::kMinDepthMm &&
+                         spec.depthMm <= sim::ProbeSpec::kMaxDepthMm)) {
+                throw UsageError("--depth: '" + parser.value("depth").toStdString() +
+                                 "' is not one of the scanner's imaging depths, 20 to 60 mm");
+            }
+        }
+        sim::BModeRenderer renderer(spec);
         renderer.setReceiveGain((*values)[0], (*values)[1]);
         if (parser.isSet("frequency")) {
             bool ok = false;

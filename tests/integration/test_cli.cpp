@@ -355,6 +355,16 @@ private slots:
         const auto dim =
             nlohmann::json::parse(run({"detect", "--spacing-mm", "0.0833", png}).out.toStdString());
         QVERIFY(!dim["tissue_visible"].get<bool>());
+        // --depth: the image 50 mm deep, as a scan's deep search sets it; the pixels grow with it, and the
+        // artery measures the same.
+        QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--depth", "50"}).code, 0);
+        const auto deep = nlohmann::json::parse(
+            run({"detect", "--spacing-mm", QString::number(50.0 / 480.0), png}).out.toStdString());
+        QVERIFY(deep["cca"].get<bool>());
+        const double shallowMm = j["diameter_mm"].get<double>();
+        QVERIFY2(std::abs(deep["diameter_mm"].get<double>() - shallowMm) < 0.1 * shallowMm,
+                 qPrintable(QString::fromStdString(deep["diameter_mm"].dump())));
+        QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--depth", "70"}).code, 2);
         QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--receive", "6"}).code, 2);
         QCOMPARE(run({"simulate", "frame", "--subject", subject, "--out", png, "--receive", "nan,0"}).code,
                  2);

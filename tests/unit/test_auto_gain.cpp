@@ -7,6 +7,8 @@
 
 #include <cmath>
 
+#include <opencv2/core.hpp>
+
 #include "sonopilot/runtime/analysis_stage.hpp"
 #include "sonopilot/sim/anatomy.hpp"
 #include "sonopilot/sim/ultrasound_source.hpp"
@@ -269,27 +271,73 @@ private slots:
         ultrasound::AutoGain gain;
         gain.setFrequencies(source.frequenciesMhz());
         const Settled r = settle(source, gain, 4 * ultrasound::AutoGainParams{}.maxFrames);
-        QVERIFY(gain.noiseMeanGrey() > 5.0);          // the gain lifted the noise into the image
-        QVERIFY(gain.noiseMeanGrey() < r.noiseGrey);  // below the level one pixel in five of it passes
+        const double noiseAtCca = gain.noise().meanGreyAt(s.ccaDepthMm);
+        QVERIFY(noiseAtCca > 5.0);          // the gain lifted the noise into the image
+        QVERIFY(noiseAtCca < r.noiseGrey);  // below the level one pixel in five of it passes
         const devices::ReadResult frame = source.next();
         ultrasound::BModeAnalyzer told;
         told.setNoiseGrey(gain.noiseGrey());
-        told.setNoiseMeanGrey(gain.noiseMeanGrey());
+        told.setReceiverNoise(gain.noise());
         ultrasound::BModeAnalyzer untold;
         untold.setNoiseGrey(gain.noiseGrey());
         const ultrasound::CcaResult withNoise = told.analyze(frame.frame.grey, source.spacingMm()).cca;
         const ultrasound::CcaResult raw = untold.analyze(frame.frame.grey, source.spacingMm()).cca;
         const sim::RenderedFrame& truth = source.lastFrame();
         const auto why = [](const ultrasound::CcaResult& c) { return c.reason != nullptr ? c.reason : "-"; };
-        qInfo("at %.2f MHz, noise mean grey %.1f: CCA %d with the noise taken out (%s), %d without (%s)",
-              r.setting.frequencyMhz.value_or(13.0), gain.noiseMeanGrey(), withNoise.cca ? 1 : 0,
-              why(withNoise), raw.cca ? 1 : 0, why(raw));
+        qInfo(
+            "at %.2f MHz, noise mean grey %.1f at the CCA: CCA %d with the noise taken out (%s), %d without "
+            "(%s)",
+            r.setting.frequencyMhz.value_or(13.0), noiseAtCca, withNoise.cca ? 1 : 0, why(withNoise),
+            raw.cca ? 1 : 0, why(raw));
         QVERIFY2(!raw.cca, "the raw ratio already finds it: the test shows nothing");
         QVERIFY2(withNoise.cca, "the dim artery missed");
         const double depthMm =
             (static_cast<double>(withNoise.candidates.front().centre.y) - truth.imageArea.y) *
             *source.spacingMm();
         QVERIFY2(truth.showsCcaAt(depthMm), "a vessel other than the CCA");
+    }
+
+    // What the analysis takes out of the wall ratio is what the receiver's noise shows: with the probe in the
+    // air the image is the noise alone, and its mean grey at each depth is the noise model's there, whatever
+    // the gain and TGC. (The map of the noise's log-mean level, the model before, gave 17 grey levels where
+    // a 16 dB lift shows 29: the display's map is convex, and the mean of the map is above the map of the
+    // mean.) The model's noise is a receiver's, Gaussian; the virtual probe draws each part uniform (a
+    // cheaper draw, with a narrower spread of the envelope's level), which shows some 8% brighter.
+    void theNoiseModelIsTheNoisesGreyAtEveryDepth_data() {
+        QTest::addColumn<double>("gainDb");
+        QTest::addColumn<double>("tgcDbPerCm");
+        QTest::newRow("+8 dB") << 8.0 << 0.0;
+        QTest::newRow("+16 dB") << 16.0 << 0.0;
+        QTest::newRow("+4 dB, +4 dB/cm") << 4.0 << 4.0;
+        QTest::newRow("+22 dB, -3 dB/cm") << 22.0 << -3.0;
+    }
+    void theNoiseModelIsTheNoisesGreyAtEveryDepth() {
+        QFETCH(double, gainDb);
+        QFETCH(double, tgcDbPerCm);
+        const sim::Subject s;
+        sim::SimUltrasoundSource source(s);
+        source.setProbePose(sim::probeOverCca(s, 0.0, 15.0));  // in the air, 15 mm above the skin
+        QVERIFY(source.setImaging({.gainDb = gainDb, .tgcDbPerCm = tgcDbPerCm}));
+        const devices::ReadResult frame = source.next();
+        const cv::Rect area = source.lastFrame().imageArea;
+        const double spacing = *source.spacingMm();
+        const ultrasound::AutoGainParams p;
+        const ultrasound::ReceiverNoise noise{.liftAtFaceDb = gainDb,
+                                              .liftDbPerMm = tgcDbPerCm / 10.0,
+                                              .dynamicRangeDb = p.dynamicRangeDb,
+                                              .displayGamma = p.displayGamma};
+        for (const double depthMm : {8.0, 20.0, 32.0}) {
+            const int y = area.y + static_cast<int>(std::lround(depthMm / spacing));
+            const cv::Rect band(area.x, y - 5, area.width, 11);
+            const double shown = cv::mean(frame.frame.grey(band))[0];
+            const double model = noise.meanGreyAt(depthMm);
+            qInfo("%.0f mm: the noise shows grey %.1f, the model %.1f", depthMm, shown, model);
+            QVERIFY2(model > 3.0, "the lift leaves the noise black: the row shows nothing");
+            QVERIFY2(
+                std::abs(shown - model) <= 0.08 * model + 0.5,
+                qPrintable(
+                    QString("%1 mm: grey %2 against the model's %3").arg(depthMm).arg(shown).arg(model)));
+        }
     }
 
     void aPresetThatShowsTissueWellIsLeftAlone() {

@@ -78,7 +78,7 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
         if (taken) {
             depthMm_ = settings->depthMm;
             analyzer_.setNoiseGrey(gain_.noiseGrey());
-            analyzer_.setNoiseMeanGrey(gain_.noiseMeanGrey());
+            analyzer_.setReceiverNoise(gain_.noise());
         } else {
             kLog.log(log::Level::Warn, "the B-mode source refused gain, TGC or frequency settings");
         }

@@ -5,12 +5,6 @@
 #include "sonopilot/core/errors.hpp"
 
 namespace sonopilot::sim {
-namespace {
-// The virtual scanner's depths: a linear array's presets run from some 20 mm (thyroid, superficial) to 60 mm.
-constexpr double kMinDepthMm = 20.0;
-constexpr double kMaxDepthMm = 60.0;
-}  // namespace
-
 SimUltrasoundSource::SimUltrasoundSource(Subject subject, double fps, ProbeSpec spec, Clock* clock)
     : subject_(std::move(subject)),
       fps_(fps > 0.0 ? fps : 20.0),
@@ -53,7 +47,7 @@ bool SimUltrasoundSource::setImaging(const devices::ImagingSettings& settings) {
     }
     const double f = settings.frequencyMhz.value_or(renderer_.spec().frequencyMhz);
     const double depth = settings.depthMm.value_or(preset_.depthMm);
-    if (!renderer_.spec().inBand(f) || depth < kMinDepthMm || depth > kMaxDepthMm) {
+    if (!renderer_.spec().inBand(f) || depth < ProbeSpec::kMinDepthMm || depth > ProbeSpec::kMaxDepthMm) {
         return false;  // outside the probe's band or the scanner's depths: it refuses them
     }
     if (depth != renderer_.spec().depthMm) {

@@ -14,12 +14,6 @@ namespace {
 
 constexpr double kSkipBelowFaceMm = 3.0;  // the skin's reverberation and the gel
 constexpr int kRowStep = 2;               // every other row and column: 1/4 of the pixels is plenty
-// One pixel in five of complex Gaussian noise lies this far above its rms level (P(|n| > r) = e^(-r^2/2)
-// with r = 1.79): where the preset's display floor sits, so that the preset shows the noise black.
-constexpr double kNoiseTailDb = 5.1;
-// The mean of its log-compressed envelope lies this far from its rms level (E[ln R^2] = ln(2 sigma^2) - the
-// Euler-Mascheroni constant, for a Rayleigh envelope R): what a lumen shows, where the noise shows at all.
-constexpr double kNoiseLogMeanDb = -2.5;
 
 // A grey level read back through the display map: its place in the dynamic range, 0 at the floor, 1 at white.
 double displayLevel(double grey, double gamma) {
@@ -76,13 +70,19 @@ AutoGainParams autoGainParamsFromConfig(const config::Config& config) {
 
 AutoGain::AutoGain(AutoGainParams params) : params_(params) {}
 
+ReceiverNoise AutoGain::noise() const noexcept {
+    return {.liftAtFaceDb = setting_.gainDb,
+            .liftDbPerMm = setting_.tgcDbPerCm / 10.0,
+            .dynamicRangeDb = params_.dynamicRangeDb,
+            .displayGamma = params_.displayGamma};
+}
+
 void AutoGain::restart() {
     phase_ = Phase::Waiting;
     setting_ = {};
     levels_ = {};
     frames_ = 0;
     noiseGrey_ = 0;
-    noiseMeanGrey_ = 0.0;
     frequency_ = 0;
     arteryOverNoiseDb_ = std::numeric_limits<double>::quiet_NaN();
     lowerOverNoiseDb_ = std::numeric_limits<double>::quiet_NaN();
@@ -132,7 +132,6 @@ GainSetting AutoGain::stepDown() {
     setting_ = {.frequencyMhz = frequenciesMhz_[frequency_]};
     frames_ = 0;
     noiseGrey_ = 0;
-    noiseMeanGrey_ = 0.0;
     sum_ = {};
     summed_ = 0;
     skipNext_ = true;
@@ -215,13 +214,8 @@ std::optional<GainSetting> AutoGain::update(const cv::Mat& grey, const FrameAnal
     }
     setting_ = next;
     skipNext_ = true;
-    const double maxLift = std::max(atFace, atBottom);
-    const auto greyAt = [&](double dbOverFloor) {
-        return 255.0 *
-               std::pow(std::clamp(dbOverFloor / params_.dynamicRangeDb, 0.0, 1.0), params_.displayGamma);
-    };
-    noiseGrey_ = maxLift > 0.0 ? static_cast<int>(std::ceil(greyAt(maxLift + kNoiseTailDb))) : 0;
-    noiseMeanGrey_ = maxLift > 0.0 ? greyAt(maxLift + kNoiseLogMeanDb) : 0.0;
+    const ReceiverNoise lifted = noise();
+    noiseGrey_ = static_cast<int>(std::ceil(std::max(lifted.tailGreyAt(0.0), lifted.tailGreyAt(bottomMm))));
     return setting_;
 }
 

@@ -180,9 +180,19 @@ LumenCandidate describe(const Geometry& g, const AnalysisParams& params, CcaWork
     double sumDepth = 0.0;
     double sumX = 0.0;
     double lumen = 0.0;
-    double far = 0.0;
-    double nearSum = 0.0;
-    int nearCount = 0;
+    // Sums over the band's columns: the 1 mm beyond each wall, and the receiver's noise there and in the
+    // lumen (rows deeper are lifted more by the TGC).
+    struct Side {
+        double wall = 0.0;
+        double noise = 0.0;
+        int count = 0;
+    };
+    Side far;
+    Side near;
+    double lumenNoise = 0.0;
+    const auto noiseAt = [&](int y) {
+        return ws.noiseByRow[static_cast<std::size_t>(std::clamp(y, 0, h - 1))];
+    };
     int first = -1;
     int last = -1;
     for (int i = 0; i < n; ++i) {
@@ -201,11 +211,15 @@ LumenCandidate describe(const Geometry& g, const AnalysisParams& params, CcaWork
         sumX += ws.columnX[static_cast<std::size_t>(i)];
         const float* p = ws.profile(i);
         lumen += mean(p + y0, p + y1);
-        far += std::max(0.0, bandMean(p, y1, y1 + wallBand, h));
+        lumenNoise += noiseAt((y0 + y1) / 2);
+        far.wall += std::max(0.0, bandMean(p, y1, y1 + wallBand, h));
+        far.noise += noiseAt(y1 + wallBand / 2);
+        ++far.count;
         const double nearMean = bandMean(p, y0 - wallBand, y0, h);
         if (y0 >= wallBand / 2 && nearMean >= 0.0) {
-            nearSum += nearMean;
-            ++nearCount;
+            near.wall += nearMean;
+            near.noise += noiseAt(y0 - wallBand / 2);
+            ++near.count;
         }
     }
     if (c.columns == 0) {
@@ -224,17 +238,21 @@ LumenCandidate describe(const Geometry& g, const AnalysisParams& params, CcaWork
     c.centre =
         cv::Point2f(static_cast<float>(sumX / k + g.offset.x), static_cast<float>(sumDepth / k + g.offset.y));
     c.lumenMean = lumen / k;
-    const double farMean = far / k;
-    const double nearMean =
-        nearCount > 0 ? nearSum / nearCount : farMean;  // no room above: judge by the far wall
+    if (near.count == 0) {
+        near = far;  // no room above: judge by the far wall
+    }
     // Walls against lumen, each less the receiver's noise where the gain lifted it into the image: there the
     // lumen shows the noise, not black, and a wall echoing well above it still gives a low ratio of the raw
     // greys (hard0013 at 7.5 MHz and +16 dB: 1.46 against the 2.0 asked, its walls plainly visible). At the
-    // preset the noise is black and the ratio is the raw one. Tissue around a dark gap is no brighter than
-    // the rest of the frame, which wallContrast still tests on the raw greys.
-    const double wall = std::min(farMean, nearMean);
-    c.wallRatio = (wall - ws.noiseMeanGrey) / std::max(1.0, c.lumenMean - ws.noiseMeanGrey);
-    c.wallContrast = wall / std::max(1.0, ws.tissueLevel);
+    // preset the noise is black and the ratio is the raw one. The noise is each one's depth's: the TGC lifts
+    // a deep wall's noise more than a shallow lumen's. Tissue around a dark gap is no brighter than the rest
+    // of the frame, which wallContrast still tests on the raw greys.
+    const double farMean = far.wall / far.count;
+    const double nearMean = near.wall / near.count;
+    const double wallOverNoise =
+        std::min(farMean - far.noise / far.count, nearMean - near.noise / near.count);
+    c.wallRatio = wallOverNoise / std::max(1.0, c.lumenMean - lumenNoise / k);
+    c.wallContrast = std::min(farMean, nearMean) / std::max(1.0, ws.tissueLevel);
 
     const double coverage = static_cast<double>(last - first + 1) / n;
     const double diameterMm = c.diameterPx * g.spacingMm;

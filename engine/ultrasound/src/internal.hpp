@@ -12,6 +12,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "sonopilot/ultrasound/params.hpp"
+#include "sonopilot/ultrasound/receiver_noise.hpp"
 #include "sonopilot/ultrasound/results.hpp"
 
 namespace sonopilot::ultrasound::detail {
@@ -55,8 +56,12 @@ struct CcaWorkspace {
     std::vector<int> prefix;        ///< vertical prefix sums of one column
     std::vector<float> reciprocal;  ///< 1 / (window rows x taps), by window rows
     double tissueLevel = 0.0;       ///< median of the column means: the frame's typical brightness
-    double noiseMeanGrey = 0.0;     ///< the receiver's noise's mean grey (BModeAnalyzer::setNoiseMeanGrey)
-    std::vector<Run> runs;          ///< kMaxRunsPerColumn per column
+    /// The receiver's noise's mean grey on each row of the area (BModeAnalyzer::setReceiverNoise), for the
+    /// noise, spacing and rows it was made for.
+    std::vector<float> noiseByRow;
+    ReceiverNoise noiseOfRows;
+    double noiseRowsSpacingMm = 0.0;
+    std::vector<Run> runs;  ///< kMaxRunsPerColumn per column
     std::vector<int> runCount;
     std::vector<int> parent;  ///< union-find over runs
     // One band (a candidate, or the growth of the chosen one): per column, the run or -1 where absent.

@@ -16,6 +16,10 @@ struct ProbeSpec {
     double minFrequencyMhz = 7.5;
     double apertureMm = 38.0;  ///< array length: the image's width
     double depthMm = 40.0;     ///< imaging depth: the image's height
+    /// The depths the virtual scanner offers: a linear array's presets run from some 20 mm (thyroid,
+    /// superficial) to 60 mm.
+    static constexpr double kMinDepthMm = 20.0;
+    static constexpr double kMaxDepthMm = 60.0;
     int width =
         640;  ///< the captured frame; the image area inside it keeps square pixels, as a scanner shows it
     int height = 480;

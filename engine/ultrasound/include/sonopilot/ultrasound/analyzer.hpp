@@ -10,6 +10,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "sonopilot/ultrasound/params.hpp"
+#include "sonopilot/ultrasound/receiver_noise.hpp"
 #include "sonopilot/ultrasound/results.hpp"
 
 namespace sonopilot::ultrasound {
@@ -40,9 +41,10 @@ public:
     /// tissue is visible only above it, so that a lifted probe's amplified noise is not taken for skin
     /// contact.
     void setNoiseGrey(int grey) noexcept { noiseGrey_ = grey; }
-    /// The noise's mean grey level at that gain (AutoGain::noiseMeanGrey): what a lumen shows where the gain
-    /// lifted the noise into the image, taken out of the wall-to-lumen ratio. 0: the noise is black.
-    void setNoiseMeanGrey(double grey) noexcept { noiseMeanGrey_ = std::max(0.0, grey); }
+    /// The receiver's noise at that gain, by depth (AutoGain::noise): what a lumen shows where the gain
+    /// lifted the noise into the image, taken out of the wall-to-lumen ratio. The default: the noise is
+    /// black.
+    void setReceiverNoise(const ReceiverNoise& noise) noexcept { noise_ = noise; }
     /// Forget the previous frame (a new stream), so the next contact difference is not against a stale frame.
     void resetStream();
 
@@ -59,7 +61,7 @@ private:
     std::optional<double> followDepthMm_;
     std::optional<double> avoidDepthMm_;
     int noiseGrey_ = 0;
-    double noiseMeanGrey_ = 0.0;
+    ReceiverNoise noise_;
     FrameAnalysis result_;
     std::unique_ptr<detail::Workspace> ws_;
 };

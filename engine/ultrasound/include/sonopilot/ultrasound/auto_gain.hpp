@@ -19,7 +19,7 @@
 // depth, where the CCA lies), settled, is still no brighter than the noise; otherwise the image is analysed
 // as it is. (Testing the lower band instead stepped 51 of the hard 120 down, many of them with a shallow
 // artery that showed well at the preset.) The noise's mean level at the setting goes to the analysis too
-// (noiseMeanGrey), which takes it out of the CCA's wall-to-lumen ratio.
+// (noise()), by depth, which takes it out of the CCA's wall-to-lumen ratio.
 
 #include <cstddef>
 #include <limits>
@@ -28,6 +28,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include "sonopilot/ultrasound/receiver_noise.hpp"
 #include "sonopilot/ultrasound/results.hpp"
 
 namespace sonopilot::config {
@@ -135,9 +136,8 @@ public:
     /// level one pixel in five of the noise passes at the preset, lifted by the largest lift in the image);
     /// 0 at or below the preset.
     [[nodiscard]] int noiseGrey() const noexcept { return noiseGrey_; }
-    /// The noise's mean grey level there (what a lumen shows at the present setting); 0 at or below the
-    /// preset.
-    [[nodiscard]] double noiseMeanGrey() const noexcept { return noiseMeanGrey_; }
+    /// The receiver's noise at the present setting, by depth (what a lumen shows there).
+    [[nodiscard]] ReceiverNoise noise() const noexcept;
 
 private:
     /// Settles with the levels measured last; or, where the artery's band is the noise and a lower frequency
@@ -152,7 +152,6 @@ private:
     BandLevels levels_;
     int frames_ = 0;
     int noiseGrey_ = 0;
-    double noiseMeanGrey_ = 0.0;
     std::vector<double> frequenciesMhz_;
     std::size_t frequency_ = 0;  // index into frequenciesMhz_
     double arteryOverNoiseDb_ = std::numeric_limits<double>::quiet_NaN();
