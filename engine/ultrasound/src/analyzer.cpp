@@ -70,7 +70,7 @@ const FrameAnalysis& BModeAnalyzer::analyze(const cv::Mat& grey, std::optional<d
     detail::detectContact(g, params_, std::max(ws_->area.noiseFloor, noiseGrey_), ws_->contact, r.contact,
                           r.partialContact);
     if (auto& c = ws_->cca; c.noiseByRow.size() != static_cast<std::size_t>(g.roi.rows) ||
-                            !(c.noiseOfRows == noise_) || c.noiseRowsSpacingMm != g.spacingMm) {
+                            c.noiseOfRows != noise_ || c.noiseRowsSpacingMm != g.spacingMm) {
         c.noiseByRow.resize(static_cast<std::size_t>(g.roi.rows));
         for (int y = 0; y < g.roi.rows; ++y) {
             c.noiseByRow[static_cast<std::size_t>(y)] =

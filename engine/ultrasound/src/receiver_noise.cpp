@@ -18,7 +18,8 @@ double displayed(const ReceiverNoise& n, double dbOverFloor) {
 // The noise's power over its rms level per component, in dB, at 32 evenly spaced quantiles: |n|^2 / sigma^2
 // = 2u with u exponential (a Rayleigh envelope). The display's map is not linear, so a lumen's mean grey is
 // the mean of the map over the distribution, not the map at a mean level: with a lift of 16 dB, 27 grey
-// levels where the map of the log-mean gives 17 (the renderer's lumen shows 29, with the blood's faint echo).
+// levels where the map of the log-mean gives 17 (the virtual probe's noise shows 29: it draws each part
+// uniform, not Gaussian).
 constexpr int kQuantiles = 32;
 const std::array<double, kQuantiles>& noiseQuantilesDb() {
     static const std::array<double, kQuantiles> q = [] {
