@@ -352,6 +352,33 @@ private slots:
         QCOMPARE(p.holdLowFrames, 30);
     }
 
+    // The analysis finds the intima only where the sequence reads it: not in the searches before the
+    // intima search, in every other state (the operator's, and the ends of a run, report it).
+    void theIntimaIsReadOutsideTheVesselSearchesOnly_data() {
+        QTest::addColumn<int>("state");
+        QTest::addColumn<bool>("reads");
+        const std::array<std::pair<State, bool>, 12> states{{{State::Idle, true},
+                                                             {State::Contact, false},
+                                                             {State::SurfacePath, false},
+                                                             {State::CcaSearch, false},
+                                                             {State::IjvTest, false},
+                                                             {State::IntimaSearch, true},
+                                                             {State::Holding, true},
+                                                             {State::Paused, true},
+                                                             {State::Manual, true},
+                                                             {State::Retracting, true},
+                                                             {State::Stopped, true},
+                                                             {State::Faulted, true}}};
+        for (const auto& [state, reads] : states) {
+            QTest::newRow(stateName(state)) << static_cast<int>(state) << reads;
+        }
+    }
+    void theIntimaIsReadOutsideTheVesselSearchesOnly() {
+        QFETCH(int, state);
+        QFETCH(bool, reads);
+        QCOMPARE(readsIntima(static_cast<State>(state)), reads);
+    }
+
     // An angle's scan without the CCA: the next scan says whether a partial CCA was seen, and the scanner is
     // asked to image deeper (where configured), in case the artery lies at the bottom of the image or below;
     // with the deeper image the same angle is scanned once more before the next.

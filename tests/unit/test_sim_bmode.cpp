@@ -367,36 +367,56 @@ private slots:
 
     // The renderer's own blur is OpenCV's separable filter with reflected borders, along the beams and across
     // them: a random complex field through both, written beam by beam and read row by row; for the preset's
-    // kernels, the widest ones (7.5 MHz), and a field barely wider than its lateral kernel.
+    // kernels, the widest ones (7.5 MHz), and a field barely wider than its lateral kernel. The beams come in
+    // the renderer's order, with some under air (cleared, not taken) between them, or in reverse: the
+    // PointSpread lays them into the image eight neighbours at a time, and must not mix up any order.
     void thePointSpreadIsOpenCvsSeparableBlur_data() {
         QTest::addColumn<int>("axialTaps");
         QTest::addColumn<int>("lateralTaps");
         QTest::addColumn<int>("beams");
         QTest::addColumn<int>("samples");
-        QTest::newRow("preset") << 7 << 11 << 456 << 480;
-        QTest::newRow("7.5 MHz") << 11 << 19 << 456 << 480;
-        QTest::newRow("small field") << 5 << 7 << 4 << 21;
+        QTest::addColumn<bool>("reverse");
+        QTest::addColumn<int>("clearEvery");  // every n-th beam is under air; 0: none
+        QTest::newRow("preset, in reverse") << 7 << 11 << 456 << 480 << true << 0;
+        QTest::newRow("preset, in order, every 7th under air") << 7 << 11 << 456 << 480 << false << 7;
+        QTest::newRow("7.5 MHz, in order") << 11 << 19 << 456 << 480 << false << 0;
+        QTest::newRow("small field, in reverse, every 3rd under air") << 5 << 7 << 4 << 21 << true << 3;
+        QTest::newRow("small field, in order") << 5 << 7 << 4 << 21 << false << 0;
     }
     void thePointSpreadIsOpenCvsSeparableBlur() {
         QFETCH(int, axialTaps);
         QFETCH(int, lateralTaps);
         QFETCH(int, beams);
         QFETCH(int, samples);
+        QFETCH(bool, reverse);
+        QFETCH(int, clearEvery);
         cv::Mat field(beams, samples, CV_32FC2);  // a row per beam, as the renderer writes it
         cv::randn(field, 0.0, 1.0);
+        const auto underAir = [&](int b) { return clearEvery > 0 && b % clearEvery == clearEvery - 1; };
+        cv::Mat echoes = field.clone();
+        for (int b = 0; b < beams; ++b) {
+            if (underAir(b)) {
+                echoes.row(b).setTo(0.0);
+            }
+        }
         const auto kernel = [](int taps) {
             const cv::Mat k = cv::getGaussianKernel(taps, taps / 4.0, CV_32F) * 1.3;
             return std::vector<float>(k.begin<float>(), k.end<float>());
         };
         cv::Mat expected;
-        cv::sepFilter2D(field, expected, CV_32F, cv::Mat(kernel(axialTaps)), cv::Mat(kernel(lateralTaps)),
+        cv::sepFilter2D(echoes, expected, CV_32F, cv::Mat(kernel(axialTaps)), cv::Mat(kernel(lateralTaps)),
                         cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT_101);
         expected = expected.t();  // a row per image row
         detail::PointSpread psf;
         psf.configure(kernel(axialTaps), kernel(lateralTaps), beams, samples);
-        for (int b = beams - 1; b >= 0; --b) {  // in any order
-            std::copy_n(field.ptr<float>(b), 2 * samples, psf.beamField());
-            psf.takeBeam(b);
+        for (int i = 0; i < beams; ++i) {
+            const int b = reverse ? beams - 1 - i : i;
+            std::copy_n(field.ptr<float>(b), 2 * samples, psf.beamField());  // what a cleared beam ignores
+            if (underAir(b)) {
+                psf.clearBeam(b);
+            } else {
+                psf.takeBeam(b);
+            }
         }
         double worst = 0.0;
         for (int v = 0; v < samples; ++v) {

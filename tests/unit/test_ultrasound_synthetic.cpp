@@ -196,6 +196,40 @@ private slots:
         QVERIFY2(withIntima > without + 100, qPrintable(QString("%1 vs %2").arg(withIntima).arg(without)));
     }
 
+    // A caller may leave out the walls' layers it does not read: those come back empty with a score of 0,
+    // and the rest of the analysis is the same as with both (the same frame through one analyzer each).
+    void wallLayersLeftOutAreEmptyAndChangeNothingElse_data() {
+        QTest::addColumn<int>("wanted");
+        QTest::addColumn<bool>("far");
+        QTest::addColumn<bool>("near");
+        QTest::newRow("both walls") << static_cast<int>(WallLayersWanted::FarAndNear) << true << true;
+        QTest::newRow("the far wall") << static_cast<int>(WallLayersWanted::Far) << true << false;
+        QTest::newRow("none") << static_cast<int>(WallLayersWanted::None) << false << false;
+    }
+    void wallLayersLeftOutAreEmptyAndChangeNothingElse() {
+        QFETCH(int, wanted);
+        QFETCH(bool, far);
+        QFETCH(bool, near);
+        const SyntheticSpec spec;
+        const auto frame = makeFrame(spec);
+        BModeAnalyzer reference;
+        const FrameAnalysis full = reference.analyze(frame.grey, spec.spacingMm);
+        QVERIFY(full.cca.cca && !full.farWall.li.empty() && !full.nearWall.li.empty());
+        QVERIFY(full.farWall.intimaScore > 0);
+        BModeAnalyzer analyzer;
+        analyzer.setWallLayersWanted(static_cast<WallLayersWanted>(wanted));
+        const auto& a = analyzer.analyze(frame.grey, spec.spacingMm);
+        QCOMPARE(a.cca.cca, full.cca.cca);
+        QCOMPARE(a.cca.diameterPx, full.cca.diameterPx);
+        QCOMPARE(a.cca.farWall.size(), full.cca.farWall.size());
+        QCOMPARE(a.contact.tissueVisible, full.contact.tissueVisible);
+        QCOMPARE(a.farWall.intimaScore, far ? full.farWall.intimaScore : 0);
+        QCOMPARE(a.farWall.li.size(), far ? full.farWall.li.size() : std::size_t{0});
+        QCOMPARE(a.farWall.imtMm.has_value(), far && full.farWall.imtMm.has_value());
+        QCOMPARE(a.nearWall.li.size(), near ? full.nearWall.li.size() : std::size_t{0});
+        QCOMPARE(a.nearWall.intimaScore, near ? full.nearWall.intimaScore : 0);
+    }
+
     void badInputGivesAnErrorNotACrash_data() {
         QTest::addColumn<cv::Mat>("frame");
         QTest::addColumn<bool>("ok");

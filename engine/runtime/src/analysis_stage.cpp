@@ -102,6 +102,9 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
     const std::uint32_t scanEpoch = cue.scanEpoch;
     analyzer_.setFollowDepth(cue.followDepthMm);
     analyzer_.setAvoidDepth(cue.avoidDepthMm);
+    // The near wall's layers have no reader here; the far wall's only while the sequence reads the score.
+    analyzer_.setWallLayersWanted(cue.intimaWanted ? ultrasound::WallLayersWanted::Far
+                                                   : ultrasound::WallLayersWanted::None);
     if (scanEpoch != epoch_) {
         epoch_ = scanEpoch;
         tracker_.reset();

@@ -60,6 +60,18 @@ const char* stateName(State state) noexcept {
     return "?";
 }
 
+bool readsIntima(State state) noexcept {
+    switch (state) {
+        case State::Contact:
+        case State::SurfacePath:
+        case State::CcaSearch:
+        case State::IjvTest:
+            return false;
+        default:
+            return true;
+    }
+}
+
 ProbeSequence::ProbeSequence(SequenceParams params) : params_(params) {
     transitions_.reserve(kMaxTransitions);
 }

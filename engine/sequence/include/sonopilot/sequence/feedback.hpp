@@ -21,6 +21,9 @@ struct AnalysisCue {
     std::optional<double> avoidDepthMm;
     /// The imaging depth the sequence asks of the scanner (mm); none: the preset's.
     std::optional<double> imagingDepthMm;
+    /// The sequence's state reads the intima score (readsIntima): the analysis finds the far wall's layers
+    /// only then.
+    bool intimaWanted = true;
 };
 
 struct ImageFeedback {

@@ -39,6 +39,10 @@ enum class State {
     Faulted,       ///< stopped by a fault; see the last transition
 };
 [[nodiscard]] const char* stateName(State state) noexcept;
+/// Whether the sequence reads the intima score in this state (AnalysisCue::intimaWanted): in every state but
+/// the searches before the intima search (contact, the surface path, the CCA search, the IJV test), which
+/// judge vessels, not their intima.
+[[nodiscard]] bool readsIntima(State state) noexcept;
 
 /// What the control thread hands the sequence each cycle.
 struct SequenceInput {

@@ -19,6 +19,11 @@ namespace detail {
 struct Workspace;
 }
 
+/// Which walls' LI/MA layers (and so the intima score) a frame's analysis finds: a caller that reads only the
+/// far wall's score, or none in some states, leaves the rest out (both walls' layers are some two fifths of
+/// the analysis' time).
+enum class WallLayersWanted { None, Far, FarAndNear };
+
 class BModeAnalyzer {
 public:
     explicit BModeAnalyzer(AnalysisParams params = {});
@@ -45,6 +50,8 @@ public:
     /// lifted the noise into the image, taken out of the wall-to-lumen ratio. The default: the noise is
     /// black.
     void setReceiverNoise(const ReceiverNoise& noise) noexcept { noise_ = noise; }
+    /// Default: both walls. The layers left out are reported empty, with an intima score of 0.
+    void setWallLayersWanted(WallLayersWanted wanted) noexcept { layersWanted_ = wanted; }
     /// Forget the previous frame (a new stream), so the next contact difference is not against a stale frame.
     void resetStream();
 
@@ -61,6 +68,7 @@ private:
     std::optional<double> followDepthMm_;
     std::optional<double> avoidDepthMm_;
     int noiseGrey_ = 0;
+    WallLayersWanted layersWanted_ = WallLayersWanted::FarAndNear;
     ReceiverNoise noise_;
     FrameAnalysis result_;
     std::unique_ptr<detail::Workspace> ws_;
