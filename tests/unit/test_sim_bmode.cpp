@@ -368,8 +368,8 @@ private slots:
     // The renderer's own blur is OpenCV's separable filter with reflected borders, along the beams and across
     // them: a random complex field through both, written beam by beam and read row by row; for the preset's
     // kernels, the widest ones (7.5 MHz), and a field barely wider than its lateral kernel. The beams come in
-    // the renderer's order, with some under air (cleared, not taken) between them, or in reverse: the
-    // PointSpread lays them into the image eight neighbours at a time, and must not mix up any order.
+    // the renderer's order, with some under air (cleared, not taken) between them, or in reverse: the image
+    // must not depend on the order.
     void thePointSpreadIsOpenCvsSeparableBlur_data() {
         QTest::addColumn<int>("axialTaps");
         QTest::addColumn<int>("lateralTaps");

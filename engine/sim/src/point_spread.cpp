@@ -92,8 +92,7 @@ void PointSpread::configure(std::vector<float> axial, std::vector<float> lateral
     beams_ = beams;
     samples_ = samples;
     padded_.assign(2 * static_cast<std::size_t>(samples_ + 2 * axialHalf()), 0.0F);
-    block_.assign(2 * static_cast<std::size_t>(samples_) * kBlockBeams, 0.0F);
-    blockBeams_ = 0;
+    line_.assign(2 * static_cast<std::size_t>(samples_), 0.0F);
     image_.assign(rowStride() * static_cast<std::size_t>(samples_), 0.0F);
     out_.assign(2 * static_cast<std::size_t>(beams_), 0.0F);
 }
@@ -107,49 +106,29 @@ void PointSpread::checkBeam(int beam) const {
 void PointSpread::takeBeam(int beam) {
     checkBeam(beam);
     reflectBorders(beamField(), samples_, axialHalf());
-    convolve(padded_.data(), axial_.data(), static_cast<int>(axial_.size()), 2 * samples_, blockLine(beam));
+    convolve(padded_.data(), axial_.data(), static_cast<int>(axial_.size()), 2 * samples_, line_.data());
+    layIntoRows(beam);
 }
 
 void PointSpread::clearBeam(int beam) {
     checkBeam(beam);
-    float* line = blockLine(beam);
-    std::fill(line, line + 2 * samples_, 0.0F);
+    std::fill(line_.begin(), line_.end(), 0.0F);
+    layIntoRows(beam);
 }
 
-float* PointSpread::blockLine(int beam) {
-    if (blockBeams_ > 0 && (beam != blockFirst_ + blockBeams_ || blockBeams_ == kBlockBeams)) {
-        layIntoRows();
-    }
-    if (blockBeams_ == 0) {
-        blockFirst_ = beam;
-    }
-    return block_.data() + 2 * static_cast<std::size_t>(samples_) * static_cast<std::size_t>(blockBeams_++);
-}
-
-void PointSpread::layIntoRows() {
-    // The block's complex values of each row side by side, after the row's border.
-    float* to = image_.data() + 2 * static_cast<std::size_t>(lateralHalf() + blockFirst_);
+void PointSpread::layIntoRows(int beam) {
+    // A complex value to each row (the next beams fill the rest of their cache lines), after the row's
+    // border.
+    float* to = image_.data() + 2 * static_cast<std::size_t>(lateralHalf() + beam);
     const std::size_t stride = rowStride();
-    const std::size_t line = 2 * static_cast<std::size_t>(samples_);
-    const int beams = blockBeams_;  // a local: the stores must not make the loop reload it
-    const float* block = block_.data();
     for (int v = 0; v < samples_; ++v) {
-        float* __restrict row = to + stride * static_cast<std::size_t>(v);
-        const float* __restrict from = block + 2 * static_cast<std::size_t>(v);
-        for (int k = 0; k < beams; ++k) {
-            row[2 * k] = from[line * static_cast<std::size_t>(k)];
-            row[2 * k + 1] = from[line * static_cast<std::size_t>(k) + 1];
-        }
+        std::memcpy(to + stride * static_cast<std::size_t>(v), line_.data() + 2 * v, 2 * sizeof(float));
     }
-    blockBeams_ = 0;
 }
 
 const float* PointSpread::row(int row) {
     if (row < 0 || row >= samples_) {
         throw UsageError("an image row outside the point-spread function's field");
-    }
-    if (blockBeams_ > 0) {
-        layIntoRows();  // the last beams taken
     }
     const int half = lateralHalf();
     float* line = image_.data() + rowStride() * static_cast<std::size_t>(row);

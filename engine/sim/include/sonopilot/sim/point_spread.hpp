@@ -5,11 +5,10 @@
 //
 // The renderer writes the field a beam line at a time and reads the blurred image a row at a time. The axial
 // pass runs on each beam while it is in the cache and lays it into the image's rows, which have room for
-// their reflected borders, eight neighbouring beams at a time (so that each row takes a whole cache line of
-// them: a beam at a time, each row's store was a partial line, and that was a fifteenth of a frame's time);
-// the lateral pass runs on each row in place as it is read, into a buffer that stays in the cache. So the
-// field crosses memory twice, once each way: through OpenCV (filter, then transpose) it crossed five times,
-// and that was over a third of the renderer's time.
+// their reflected borders; the lateral pass runs on each row in place as it is read, into a buffer that stays
+// in the cache. So the field crosses memory twice, once
+// each way: through OpenCV (filter, then transpose) it crossed five times, and that was over a third of the
+// renderer's time.
 
 #include <vector>
 
@@ -39,21 +38,15 @@ private:
     [[nodiscard]] std::size_t rowStride() const {
         return 2 * static_cast<std::size_t>(beams_ + 2 * lateralHalf());
     }
-    static constexpr int kBlockBeams = 8;  // 8 complex floats: a 64-byte cache line
     void checkBeam(int beam) const;
-    [[nodiscard]] float* blockLine(int beam);  // where beam line `beam` goes in block_ (flushing it first)
-    void layIntoRows();                        // block_'s beams into image_
+    void layIntoRows(int beam);  // line_ as beam line `beam` of image_
 
     std::vector<float> axial_;
     std::vector<float> lateral_;
     int beams_ = 0;
     int samples_ = 0;
     std::vector<float> padded_;  // one beam's field with its reflected borders
-    // Up to kBlockBeams neighbouring beams after the axial pass, one after another: the first is blockFirst_,
-    // and blockBeams_ of them are not yet laid into image_.
-    std::vector<float> block_;
-    int blockFirst_ = 0;
-    int blockBeams_ = 0;
+    std::vector<float> line_;    // that beam after the axial pass
     std::vector<float> image_;  // every beam after the axial pass, row by row, each with room for its borders
     std::vector<float> out_;    // that row after the lateral pass
 };
