@@ -83,12 +83,16 @@ const FrameAnalysis& BModeAnalyzer::analyze(const cv::Mat& grey, std::optional<d
     if (r.cca.cca && g.spacingKnown) {
         r.cca.diameterMm = r.cca.diameterPx * g.spacingMm;
     }
-    // A wall not wanted is analysed as if no vessel were found: its layers empty, its score 0.
-    static const CcaResult kNoVessel;
-    const bool far = layersWanted_ != WallLayersWanted::None;
-    const bool near = layersWanted_ == WallLayersWanted::FarAndNear;
-    detail::detectWall(g, params_, ws_->cca, far ? r.cca : kNoVessel, true, ws_->wall, r.farWall);
-    detail::detectWall(g, params_, ws_->cca, near ? r.cca : kNoVessel, false, ws_->wall, r.nearWall);
+    if (layersWanted_ != WallLayersWanted::None) {
+        detail::detectWall(g, params_, ws_->cca, r.cca, true, ws_->wall, r.farWall);
+    } else {
+        detail::clearLayers(r.farWall);
+    }
+    if (layersWanted_ == WallLayersWanted::FarAndNear) {
+        detail::detectWall(g, params_, ws_->cca, r.cca, false, ws_->wall, r.nearWall);
+    } else {
+        detail::clearLayers(r.nearWall);
+    }
     r.ok = true;
     return r;
 }

@@ -166,6 +166,8 @@ ImageArea detectImageArea(const cv::Mat& grey, const AnalysisParams& params, Are
 /// `avoidDepthMm`: pass over a valid lumen there while another one is valid (a vein already rejected).
 void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<double> followDepthMm,
                std::optional<double> avoidDepthMm, CcaWorkspace& ws, CcaResult& out);
+/// No layers: empty lines, score 0, no IMT (keeping the lines' buffers).
+void clearLayers(WallLayers& out);
 void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorkspace& cca,
                 const CcaResult& result, bool farWall, WallWorkspace& ws, WallLayers& out);
 void detectContact(const Geometry& g, const AnalysisParams& params, int noiseFloor, ContactWorkspace& ws,

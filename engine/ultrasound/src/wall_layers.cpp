@@ -56,13 +56,17 @@ float refine(const int* g, int y) {
 
 }  // namespace
 
-void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorkspace& cca,
-                const CcaResult& result, bool farWall, WallWorkspace& ws, WallLayers& out) {
+void clearLayers(WallLayers& out) {
     out.li.clear();
     out.ma.clear();
     out.intimaScore = 0;
     out.imtPx.reset();
     out.imtMm.reset();
+}
+
+void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorkspace& cca,
+                const CcaResult& result, bool farWall, WallWorkspace& ws, WallLayers& out) {
+    clearLayers(out);
     const Polyline& contour = farWall ? result.farWall : result.nearWall;
     if (!result.cca || contour.size() < 2) {
         return;
