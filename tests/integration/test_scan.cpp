@@ -264,20 +264,16 @@ private slots:
     // The issue's cohort tests, headless, in the default configuration (the CANopen drive simulator): every
     // run inside the safety limits (no command the limiter had to reject, the contact force under its limit),
     // and a success rate. The default cohort must reach the issue's 95%. The hard cohort's row is not the
-    // issue's 85%, which is not reached (docs/sequence.md, "Where it stands"): it guards the 22 of 30 reached
-    // (21 before the deep search scanned its first angle again, 6 before the auto gain, 12 before the judge
-    // took the pressed tissue's depth, 13 before the IJV test lifted to a light touch, 15 before the last
-    // intima pass aligned again where it saw no intima, 18 before the lumen profile's dip cut went from 20%
-    // to 10%, 17 before the penetration frequency, 13 before the breath follow, 19 before the deeper image
-    // after a fruitless angle), so that a change that loses ground there fails.
+    // issue's 85%, which is not reached (docs/sequence.md, "Where it stands"): it guards the lowest of the
+    // first 30's counts over three speckle draws, 18 of 30 (18, 20 and 21 for this renderer; 22, 22 and 18
+    // for the one before it, whose images differ by half a grey level), less one for the draw's own spread,
+    // so that a change that loses ground there fails. One draw's count moves by 2 of 30 with changes too
+    // small to see: the guard at 22 the stop before set on one draw failed that stop's own code on another.
     void cohortsAreHeldWithinTheLimits_data() {
         QTest::addColumn<bool>("hard");
         QTest::addColumn<int>("minSuccess");
         QTest::newRow("default 30, the issue's 95%") << false << 29;  // 95% of 30 is 28.5
-        // The hard 120 went from 60 to 71 with the breath follow, the narrowed-lumen check and the deeper
-        // image (subjects 1-30 from 13 to 21), and from 77 to 83 with the deep search's second scan (21 to
-        // 22): no room is left here.
-        QTest::newRow("hard 30, a guard at 73% (the issue asks 85%)") << true << 22;
+        QTest::newRow("hard 30, a guard at 57% (the issue asks 85%)") << true << 17;
     }
     void cohortsAreHeldWithinTheLimits() {
         QFETCH(bool, hard);

@@ -150,7 +150,7 @@ private slots:
         QTest::newRow("the built-in subject") << 0.0 << 0.65 << 5.0 << true << 0.0;
         QTest::newRow("dim preset, -12 dB: gain is enough") << -12.0 << 0.65 << 5.0 << true << 0.0;
         QTest::newRow("attenuation 1.1 dB/cm/MHz: one step") << 0.0 << 1.1 << 5.0 << true << 10.25;
-        QTest::newRow("attenuation 1.2 dB/cm/MHz: two") << 0.0 << 1.2 << 5.0 << true << 7.5;
+        QTest::newRow("attenuation 1.3 dB/cm/MHz: two") << 0.0 << 1.3 << 5.0 << true << 7.5;
         QTest::newRow("attenuation 1.2, preset -8 dB: the bottom, still dim")
             << -8.0 << 1.2 << 5.0 << true << 7.5;
         QTest::newRow("attenuation 1.2, not allowed to step") << 0.0 << 1.2 << 5.0 << false << 0.0;

@@ -369,48 +369,68 @@ private slots:
     // them: a random complex field through both, written beam by beam and read row by row; for the preset's
     // kernels, the widest ones (7.5 MHz), and a field barely wider than its lateral kernel. The beams come in
     // the renderer's order, with some under air (cleared, not taken) between them, or in reverse: the image
-    // must not depend on the order.
+    // must not depend on the order. With beam lines several pixels apart, the filter runs on the lines laid
+    // onto the pixel grid, zeros between them, times the pixels per line (reflected about the first and the
+    // last line), and the image has pixels past the last line as well.
     void thePointSpreadIsOpenCvsSeparableBlur_data() {
         QTest::addColumn<int>("axialTaps");
         QTest::addColumn<int>("lateralTaps");
-        QTest::addColumn<int>("beams");
+        QTest::addColumn<int>("pixels");
         QTest::addColumn<int>("samples");
+        QTest::addColumn<int>("pixelsPerLine");
         QTest::addColumn<bool>("reverse");
         QTest::addColumn<int>("clearEvery");  // every n-th beam is under air; 0: none
-        QTest::newRow("preset, in reverse") << 7 << 11 << 456 << 480 << true << 0;
-        QTest::newRow("preset, in order, every 7th under air") << 7 << 11 << 456 << 480 << false << 7;
-        QTest::newRow("7.5 MHz, in order") << 11 << 19 << 456 << 480 << false << 0;
-        QTest::newRow("small field, in reverse, every 3rd under air") << 5 << 7 << 4 << 21 << true << 3;
-        QTest::newRow("small field, in order") << 5 << 7 << 4 << 21 << false << 0;
+        QTest::newRow("preset, in reverse") << 7 << 11 << 456 << 480 << 1 << true << 0;
+        QTest::newRow("preset, in order, every 7th under air") << 7 << 11 << 456 << 480 << 1 << false << 7;
+        QTest::newRow("7.5 MHz, in order") << 11 << 19 << 456 << 480 << 1 << false << 0;
+        QTest::newRow("small field, in reverse, every 3rd under air") << 5 << 7 << 4 << 21 << 1 << true << 3;
+        QTest::newRow("small field, in order") << 5 << 7 << 4 << 21 << 1 << false << 0;
+        QTest::newRow("lines 2 px apart, preset, every 7th under air")
+            << 7 << 11 << 456 << 480 << 2 << false << 7;
+        QTest::newRow("lines 2 px apart, 7.5 MHz, in reverse") << 11 << 19 << 456 << 480 << 2 << true << 0;
+        QTest::newRow("lines 2 px apart, the last on the last pixel")
+            << 7 << 11 << 455 << 480 << 2 << false << 0;
+        QTest::newRow("lines 5 px apart, 20 mm deep") << 7 << 21 << 456 << 480 << 5 << false << 3;
+        QTest::newRow("lines 3 px apart, small field") << 5 << 7 << 10 << 21 << 3 << true << 0;
     }
     void thePointSpreadIsOpenCvsSeparableBlur() {
         QFETCH(int, axialTaps);
         QFETCH(int, lateralTaps);
-        QFETCH(int, beams);
+        QFETCH(int, pixels);
         QFETCH(int, samples);
+        QFETCH(int, pixelsPerLine);
         QFETCH(bool, reverse);
         QFETCH(int, clearEvery);
-        cv::Mat field(beams, samples, CV_32FC2);  // a row per beam, as the renderer writes it
-        cv::randn(field, 0.0, 1.0);
-        const auto underAir = [&](int b) { return clearEvery > 0 && b % clearEvery == clearEvery - 1; };
-        cv::Mat echoes = field.clone();
-        for (int b = 0; b < beams; ++b) {
-            if (underAir(b)) {
-                echoes.row(b).setTo(0.0);
-            }
-        }
         const auto kernel = [](int taps) {
             const cv::Mat k = cv::getGaussianKernel(taps, taps / 4.0, CV_32F) * 1.3;
             return std::vector<float>(k.begin<float>(), k.end<float>());
         };
-        cv::Mat expected;
-        cv::sepFilter2D(echoes, expected, CV_32F, cv::Mat(kernel(axialTaps)), cv::Mat(kernel(lateralTaps)),
-                        cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT_101);
-        expected = expected.t();  // a row per image row
         detail::PointSpread psf;
-        psf.configure(kernel(axialTaps), kernel(lateralTaps), beams, samples);
-        for (int i = 0; i < beams; ++i) {
-            const int b = reverse ? beams - 1 - i : i;
+        psf.configure(kernel(axialTaps), kernel(lateralTaps), pixels, samples, pixelsPerLine);
+        const int lines = psf.lines();
+        QCOMPARE(lines, (pixels - 1) / pixelsPerLine + 1);
+        cv::Mat field(lines, samples, CV_32FC2);  // a row per beam line, as the renderer writes it
+        cv::randn(field, 0.0, 1.0);
+        const auto underAir = [&](int b) { return clearEvery > 0 && b % clearEvery == clearEvery - 1; };
+        // The lines on the pixel grid, reflected about the first and the last line as far as the kernel
+        // reaches from any pixel, then filtered in the middle.
+        const int spanned = (lines - 1) * pixelsPerLine + 1;  // pixel columns from the first line to the last
+        const int half = lateralTaps / 2;
+        cv::Mat grid = cv::Mat::zeros(spanned, samples, CV_32FC2);
+        for (int b = 0; b < lines; ++b) {
+            if (!underAir(b)) {
+                field.row(b).copyTo(grid.row(b * pixelsPerLine));
+            }
+        }
+        grid *= pixelsPerLine;
+        cv::Mat padded;
+        cv::copyMakeBorder(grid, padded, half, half + pixels - spanned, 0, 0, cv::BORDER_REFLECT_101);
+        cv::Mat expected;
+        cv::sepFilter2D(padded, expected, CV_32F, cv::Mat(kernel(axialTaps)), cv::Mat(kernel(lateralTaps)),
+                        cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT_101);
+        expected = expected.rowRange(half, half + pixels).t();  // a row per image row
+        for (int i = 0; i < lines; ++i) {
+            const int b = reverse ? lines - 1 - i : i;
             std::copy_n(field.ptr<float>(b), 2 * samples, psf.beamField());  // what a cleared beam ignores
             if (underAir(b)) {
                 psf.clearBeam(b);
@@ -420,21 +440,86 @@ private slots:
         }
         double worst = 0.0;
         for (int v = 0; v < samples; ++v) {
-            const cv::Mat row(1, beams, CV_32FC2, const_cast<float*>(psf.row(v)));
+            const cv::Mat row(1, pixels, CV_32FC2, const_cast<float*>(psf.row(v)));
             worst = std::max(worst, cv::norm(row, expected.row(v), cv::NORM_INF));
         }
         QVERIFY2(worst < 1e-5, qPrintable(QString::number(worst)));
         // Beams without echo blur to zeros, whatever was written before.
-        for (int b = 0; b < beams; ++b) {
+        for (int b = 0; b < lines; ++b) {
             psf.clearBeam(b);
         }
         QCOMPARE(
-            cv::norm(cv::Mat(1, beams, CV_32FC2, const_cast<float*>(psf.row(samples - 1))), cv::NORM_INF),
+            cv::norm(cv::Mat(1, pixels, CV_32FC2, const_cast<float*>(psf.row(samples - 1))), cv::NORM_INF),
             0.0);
-        QVERIFY_THROWS_EXCEPTION(UsageError, psf.takeBeam(beams));
+        QVERIFY_THROWS_EXCEPTION(UsageError, psf.takeBeam(lines));
         QVERIFY_THROWS_EXCEPTION(UsageError, (void)psf.row(-1));
-        QVERIFY_THROWS_EXCEPTION(UsageError, psf.configure(kernel(4), kernel(3), beams, samples));
-        QVERIFY_THROWS_EXCEPTION(UsageError, psf.configure(kernel(3), kernel(2 * beams + 1), beams, samples));
+        QVERIFY_THROWS_EXCEPTION(UsageError, psf.configure(kernel(4), kernel(3), pixels, samples));
+        QVERIFY_THROWS_EXCEPTION(UsageError,
+                                 psf.configure(kernel(3), kernel(2 * pixels + 1), pixels, samples));
+        QVERIFY_THROWS_EXCEPTION(UsageError, psf.configure(kernel(3), kernel(3), pixels, samples, 0));
+    }
+
+    // Beam lines some pixels apart (ProbeSpec::lineSpacingMm) leave the image as a line on every pixel
+    // column gave it: deep tissue's speckle (its mean, still fully developed, its grain the beam's and not
+    // the lines'), the bone surface's coherent echo (the brightest row over the artery), and speckle that
+    // moves with the tissue: the probe slid by a pixel along the array shows the same speckle a pixel over
+    // (with each line's own scatterers only, it decorrelated to 0.02).
+    void beamLinesApartKeepTheImage_data() {
+        QTest::addColumn<double>("depthMm");
+        QTest::addColumn<int>("pixelsPerLine");
+        QTest::newRow("the preset's 40 mm: 2 px") << 40.0 << 2;
+        QTest::newRow("30 mm: 3 px") << 30.0 << 3;
+        QTest::newRow("50 mm: 2 px of 0.104 mm") << 50.0 << 2;
+    }
+    void beamLinesApartKeepTheImage() {
+        QFETCH(double, depthMm);
+        QFETCH(int, pixelsPerLine);
+        ProbeSpec apart;
+        apart.depthMm = depthMm;
+        ProbeSpec everyColumn = apart;
+        everyColumn.lineSpacingMm = 0.0;
+        QCOMPARE(everyColumn.pixelsPerLine(), 1);
+        QCOMPARE(apart.pixelsPerLine(), pixelsPerLine);
+        BModeRenderer fine(everyColumn);
+        BModeRenderer coarse(apart);
+        Subject s;
+        const auto deep = probeOverCca(s, 25.0, 0.0);  // homogeneous deep tissue, as for the speckle check
+        auto slid = deep;
+        slid.patientFromProbe.translate(Eigen::Vector3d(apart.pixelMm(), 0.0, 0.0));
+        const cv::Rect area = fine.render(s, deep, 0.0).imageArea;
+        const cv::Range rows(static_cast<int>(16.0 / apart.pixelMm()),
+                             static_cast<int>(26.0 / apart.pixelMm()));
+        const cv::Range cols(area.x + 30, area.x + area.width - 30);
+        const cv::Mat fineTissue = fine.render(s, deep, 0.0).envelope(rows, cols).clone();
+        const cv::Mat coarseTissue = coarse.render(s, deep, 0.0).envelope(rows, cols).clone();
+        const double level = cv::mean(coarseTissue)[0] / cv::mean(fineTissue)[0];
+        const Speckle fineSpeckle = speckleIn(fineTissue);
+        const Speckle coarseSpeckle = speckleIn(coarseTissue);
+        // The slid probe's image a pixel over (the tissue moved the other way in the image).
+        const cv::Mat slidTissue =
+            coarse.render(s, slid, 0.0).envelope(rows, cv::Range(cols.start - 1, cols.end - 1)).clone();
+        cv::Mat moved;
+        cv::matchTemplate(slidTissue, coarseTissue, moved, cv::TM_CCOEFF_NORMED);
+        const auto brightestRow = [&](BModeRenderer& renderer) {
+            cv::Mat rowMeans;
+            cv::reduce(renderer.render(s, probeOverCca(s, 0.0, 0.0), 0.0).envelope(cv::Range::all(), cols),
+                       rowMeans, 1, cv::REDUCE_AVG);
+            double most = 0.0;
+            cv::minMaxLoc(rowMeans, nullptr, &most);
+            return most;
+        };
+        const double coherent = brightestRow(coarse) / brightestRow(fine);
+        qInfo(
+            "lines %d px apart: tissue x%.3f, speckle SNR %.2f (%.2f), grain %.2f px (%.2f), bone's echo "
+            "x%.3f, slid a pixel %.3f",
+            pixelsPerLine, level, coarseSpeckle.snr, fineSpeckle.snr, coarseSpeckle.halfLagPx,
+            fineSpeckle.halfLagPx, coherent, moved.at<float>(0, 0));
+        QVERIFY2(std::abs(level - 1.0) < 0.03, "speckle's level changed with the lines");
+        QVERIFY2(std::abs(coarseSpeckle.snr - 1.91) < 0.191, "speckle no longer fully developed");
+        QVERIFY2(std::abs(coarseSpeckle.halfLagPx / fineSpeckle.halfLagPx - 1.0) < 0.1,
+                 "speckle's grain follows the lines, not the beam");
+        QVERIFY2(std::abs(coherent - 1.0) < 0.03, "a coherent echo's level changed with the lines");
+        QVERIFY2(moved.at<float>(0, 0) > 0.95, "speckle does not move with the tissue");
     }
 
     void renderingIsDeterministic() {

@@ -72,31 +72,50 @@ inline float uniformPart(std::uint32_t bits16) {
 // Offsets the scaled coordinates so that truncation is floor() (cells within +-2^20 of the origin).
 constexpr double kCellOffset = 1048576.0;
 
-// The scattering field along one beam line: sample v lies at cellOrigin + cellStep * depth[v] in scatterer
-// cells (offset by kCellOffset), its scatterer is a hash of that cell (so speckle moves with the tissue), and
-// the field there is amp[v] * scatterer + spec[v] (the coherent echo adds to the real part). 32-bit integer
-// arithmetic and no branches, so that the compiler vectorises it; built for AVX2 as well where the CPU has it
-// (the renderer spends most of its time here).
+// The scatterer of the cell that sample depth d of a pixel column lies in: the column's cells run from
+// cellOrigin along cellStep (offset by kCellOffset), and each is a hash of its indices (so speckle moves with
+// the tissue). 32-bit integer arithmetic and no branches, so that the loops below vectorise.
+inline std::uint32_t cellHash(const double* cellOrigin, const double* cellStep, double d,
+                              std::uint32_t seed) {
+    const auto ix = static_cast<std::uint32_t>(static_cast<std::int32_t>(cellOrigin[0] + cellStep[0] * d));
+    const auto iy = static_cast<std::uint32_t>(static_cast<std::int32_t>(cellOrigin[1] + cellStep[1] * d));
+    const auto iz = static_cast<std::uint32_t>(static_cast<std::int32_t>(cellOrigin[2] + cellStep[2] * d));
+    std::uint32_t x = seed ^ (ix * 0x9E3779B1U) ^ (iy * 0x85EBCA77U) ^ (iz * 0xC2B2AE3DU);
+    x ^= x >> 16U;  // murmur3's finaliser: every input bit reaches every output bit
+    x *= 0x85EBCA6BU;
+    x ^= x >> 13U;
+    x *= 0xC2B2AE35U;
+    x ^= x >> 16U;
+    return x;
+}
+
+// The scattering field along one beam line, from the scatterers of the pixel column it lies on: at sample v,
+// weight * amp[v] * scatterer + spec[v] (the coherent echo adds to the real part). Built for AVX2 as well
+// where the CPU has it (the renderer spends much of its time here).
 __attribute__((target_clones("avx2", "default"))) void scatterBeam(const double* depth, const float* amp,
-                                                                   const float* spec, int n,
+                                                                   const float* spec, float weight, int n,
                                                                    const double* cellOrigin,
                                                                    const double* cellStep, std::uint32_t seed,
                                                                    float* out) {
     for (int v = 0; v < n; ++v) {
-        const auto ix =
-            static_cast<std::uint32_t>(static_cast<std::int32_t>(cellOrigin[0] + cellStep[0] * depth[v]));
-        const auto iy =
-            static_cast<std::uint32_t>(static_cast<std::int32_t>(cellOrigin[1] + cellStep[1] * depth[v]));
-        const auto iz =
-            static_cast<std::uint32_t>(static_cast<std::int32_t>(cellOrigin[2] + cellStep[2] * depth[v]));
-        std::uint32_t x = seed ^ (ix * 0x9E3779B1U) ^ (iy * 0x85EBCA77U) ^ (iz * 0xC2B2AE3DU);
-        x ^= x >> 16U;  // murmur3's finaliser: every input bit reaches every output bit
-        x *= 0x85EBCA6BU;
-        x ^= x >> 13U;
-        x *= 0xC2B2AE35U;
-        x ^= x >> 16U;
-        out[2 * v] = amp[v] * uniformPart(x & 0xFFFFU) + spec[v];
-        out[2 * v + 1] = amp[v] * uniformPart(x >> 16U);
+        const std::uint32_t x = cellHash(cellOrigin, cellStep, depth[v], seed);
+        const float a = amp[v] * weight;
+        out[2 * v] = a * uniformPart(x & 0xFFFFU) + spec[v];
+        out[2 * v + 1] = a * uniformPart(x >> 16U);
+    }
+}
+
+// ...and the scatterers of another pixel column the line stands for, added: weight * amp[v] * scatterer.
+__attribute__((target_clones("avx2", "default"))) void addScatterers(const double* depth, const float* amp,
+                                                                     float weight, int n,
+                                                                     const double* cellOrigin,
+                                                                     const double* cellStep,
+                                                                     std::uint32_t seed, float* out) {
+    for (int v = 0; v < n; ++v) {
+        const std::uint32_t x = cellHash(cellOrigin, cellStep, depth[v], seed);
+        const float a = amp[v] * weight;
+        out[2 * v] += a * uniformPart(x & 0xFFFFU);
+        out[2 * v + 1] += a * uniformPart(x >> 16U);
     }
 }
 
@@ -121,6 +140,40 @@ __attribute__((target_clones("avx2", "default"))) void greyRow(const float* __re
         const std::int32_t index = std::bit_cast<std::int32_t>(envelope[i]) >> 15;
         grey[i] = static_cast<unsigned char>(lut[std::clamp(index, first, last) - first]);
     }
+}
+
+// The diffuse echo's variance at a pixel with a beam line every k columns (render() interpolates each
+// column's scatterers onto the two lines beside it) over its variance with a line on every column, averaged
+// over the pixels between two lines: below 1 by the interpolation's smoothing, second order in the spacing
+// over the beam's width (2% at the preset's 2 columns). `lateral` is the lateral kernel in pixels.
+double interpolatedVariance(const std::vector<float>& lateral, int k) {
+    if (k == 1) {
+        return 1.0;
+    }
+    const int half = static_cast<int>(lateral.size() / 2);
+    const auto beam = [&](int offset) {  // the kernel at a pixel offset, 0 past its ends
+        return std::abs(offset) <= half
+                   ? static_cast<double>(lateral[static_cast<std::size_t>(half + offset)])
+                   : 0.0;
+    };
+    double plain = 0.0;
+    for (const float g : lateral) {
+        plain += static_cast<double>(g) * g;
+    }
+    double interpolated = 0.0;
+    for (int pixel = 0; pixel < k; ++pixel) {
+        for (int column = pixel - half - k; column <= pixel + half + k; ++column) {
+            double weight = 0.0;  // of this column's scatterer at the pixel: through every line it reaches
+            for (int line = (column - k) / k - 1; line * k <= column + k; ++line) {
+                const int fromLine = column - line * k;
+                if (std::abs(fromLine) < k) {
+                    weight += k * beam(pixel - line * k) * (k - std::abs(fromLine)) / (k * k);
+                }
+            }
+            interpolated += weight * weight;
+        }
+    }
+    return interpolated / k / plain;
 }
 
 inline std::uint64_t xorshift(std::uint64_t& state) {
@@ -368,10 +421,14 @@ void BModeRenderer::setFrequency(double frequencyMhz) {
         const cv::Mat k = cv::getGaussianKernel(2 * half + 1, sigmaPx, CV_32F) * scale;
         return std::vector<float>(k.begin<float>(), k.end<float>());
     };
+    std::vector<float> lateral = gaussian(stretch * spec_.lateralResolutionMm / (2.355 * spec_.pixelMm()));
+    // Beam lines some columns apart: their interpolation smooths the diffuse echo a little, which the
+    // tissue's echo makes up for, so that speckle's level stays the same.
+    const double smoothing = interpolatedVariance(lateral, spec_.pixelsPerLine());
     psf_.configure(gaussian(stretch * spec_.axialResolutionMm / (2.355 * spec_.pixelMm())),
-                   gaussian(stretch * spec_.lateralResolutionMm / (2.355 * spec_.pixelMm())),
-                   spec_.imageColumns(), spec_.height);
-    diffuseScale_ = static_cast<float>(std::pow(frequencyMhz / spec_.frequencyMhz, kBackscatterExponent));
+                   std::move(lateral), spec_.imageColumns(), spec_.height, spec_.pixelsPerLine());
+    diffuseScale_ = static_cast<float>(std::pow(frequencyMhz / spec_.frequencyMhz, kBackscatterExponent) /
+                                       std::sqrt(smoothing));
 }
 
 const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& pose, double tS) {
@@ -493,16 +550,18 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const auto seed = static_cast<std::uint32_t>(mix(s.seed + 0x5EEDULL));
     const float diffuse = diffuseScale_;  // the tissue's echogenicity at the transmit frequency
 
-    int contactColumns = 0;
-    for (int col = 0; col < w; ++col) {
-        const double lateral = (col + 0.5 - 0.5 * w) * dx;
+    int contactLines = 0;
+    const int lines = psf_.lines();
+    for (int line = 0; line < lines; ++line) {
+        const double lateral =
+            (line * spec_.pixelsPerLine() + 0.5 - 0.5 * w) * dx;  // the line's pixel column
         const Eigen::Vector3d face = faceCentre + xAxis * lateral;
         const double faceDepth = skinDepthMm(skin, face);
         if (faceDepth < -spec_.gelMm) {  // air under this element: nothing but the probe's own noise
-            psf_.clearBeam(col);
+            psf_.clearBeam(line);
             continue;
         }
-        ++contactColumns;
+        ++contactLines;
         const double indentation = std::max(0.0, faceDepth);
         // Where along this beam each structure lies: intervals of the undeformed depth, found once per line.
         const auto neckLine = neck.alongLine(face, zAxis);
@@ -649,15 +708,32 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
             }
             v = end;
         }
-        const std::array<double, 3> cellOrigin{face.x() * invCell + kCellOffset,
-                                               face.y() * invCell + kCellOffset,
-                                               face.z() * invCell + kCellOffset};
+        // The scatterers of every pixel column within a line's spacing, each column's weighed by its distance
+        // from the line (linear interpolation's share of it: the next line takes the rest), with the tissue's
+        // echo the line's: the field between the lines is the one a line on every column gave, to the
+        // blur's second order, and it moves with the tissue as that did (with only the line's own columns,
+        // speckle decorrelated as the probe slid by a pixel; test_sim_bmode compares the two).
         const std::array<double, 3> cellStep{zAxis.x() * invCell, zAxis.y() * invCell, zAxis.z() * invCell};
-        scatterBeam(beamDepth_.data(), beamAmp_.data(), beamSpec_.data(), h, cellOrigin.data(),
+        const auto cellOrigin = [&](int column) {
+            const Eigen::Vector3d at = face + xAxis * (column * dx);
+            return std::array<double, 3>{at.x() * invCell + kCellOffset, at.y() * invCell + kCellOffset,
+                                         at.z() * invCell + kCellOffset};
+        };
+        const int k = spec_.pixelsPerLine();
+        const auto weight = [k](int column) {
+            return static_cast<float>(k - std::abs(column)) / static_cast<float>(k * k);
+        };
+        scatterBeam(beamDepth_.data(), beamAmp_.data(), beamSpec_.data(), weight(0), h, cellOrigin(0).data(),
                     cellStep.data(), seed, psf_.beamField());
-        psf_.takeBeam(col);  // the axial pulse, while the beam is in the cache
+        for (int column = 1 - k; column < k; ++column) {
+            if (column != 0) {
+                addScatterers(beamDepth_.data(), beamAmp_.data(), weight(column), h,
+                              cellOrigin(column).data(), cellStep.data(), seed, psf_.beamField());
+            }
+        }
+        psf_.takeBeam(line);  // the axial pulse, while the beam is in the cache
     }
-    frame_.contactFraction = static_cast<double>(contactColumns) / w;
+    frame_.contactFraction = static_cast<double>(contactLines) / lines;
     // The lateral beam a row at a time, then the envelope with the probe's electronic noise (fresh every
     // frame: each row starts at a random place in the noise table), then log compression.
     std::uint64_t noiseState = mix(static_cast<std::uint64_t>(std::llround(tS * 1e4)) + s.seed) | 1U;

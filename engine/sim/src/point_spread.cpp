@@ -80,26 +80,52 @@ void reflectBorders(float* line, int n, int half) {
 
 }  // namespace
 
-void PointSpread::configure(std::vector<float> axial, std::vector<float> lateral, int beams, int samples) {
-    const auto oddAndShorter = [](const std::vector<float>& k, int side) {
-        return k.size() % 2 == 1 && static_cast<int>(k.size() / 2) < side;
+void PointSpread::configure(std::vector<float> axial, std::vector<float> lateral, int pixels, int samples,
+                            int pixelsPerLine) {
+    if (pixelsPerLine < 1 || pixels < 1) {
+        throw UsageError(
+            "the point-spread function needs a pixel, and its beam lines one pixel apart or more");
+    }
+    const int lines = (pixels - 1) / pixelsPerLine + 1;
+    const int k = pixelsPerLine;
+    const int half = static_cast<int>(lateral.size() / 2);
+    // Pixel m k + p is the sum over lines m + t of k * lateral[half + k t - p], for the t that keep the index
+    // inside the kernel: ceil((p - half) / k) to floor((p + half) / k).
+    const auto floorDiv = [](int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
+    std::vector<Phase> phases(static_cast<std::size_t>(k));
+    int border = 0;
+    for (int p = 0; p < k; ++p) {
+        Phase& phase = phases[static_cast<std::size_t>(p)];
+        phase.first = -floorDiv(half - p, k);
+        const int last = floorDiv(p + half, k);
+        for (int t = phase.first; t <= last; ++t) {
+            phase.taps.push_back(static_cast<float>(k) * lateral[static_cast<std::size_t>(half + k * t - p)]);
+        }
+        border = std::max({border, -phase.first, last});
+    }
+    const auto oddAndShorter = [](const std::vector<float>& kernel, int reach, int side) {
+        return kernel.size() % 2 == 1 && reach < side;
     };
-    if (!oddAndShorter(axial, samples) || !oddAndShorter(lateral, beams)) {
+    if (!oddAndShorter(axial, static_cast<int>(axial.size() / 2), samples) ||
+        !oddAndShorter(lateral, border, lines)) {
         throw UsageError("the point-spread kernels must be odd and their halves shorter than the image");
     }
     axial_ = std::move(axial);
-    lateral_ = std::move(lateral);
-    beams_ = beams;
+    phases_ = std::move(phases);
+    lateralBorder_ = border;
+    pixels_ = pixels;
+    lines_ = lines;
     samples_ = samples;
     padded_.assign(2 * static_cast<std::size_t>(samples_ + 2 * axialHalf()), 0.0F);
     line_.assign(2 * static_cast<std::size_t>(samples_), 0.0F);
     image_.assign(rowStride() * static_cast<std::size_t>(samples_), 0.0F);
-    out_.assign(2 * static_cast<std::size_t>(beams_), 0.0F);
+    phaseOut_.assign(k > 1 ? 2 * static_cast<std::size_t>(lines_) : 0, 0.0F);
+    out_.assign(2 * static_cast<std::size_t>(pixels_), 0.0F);
 }
 
 void PointSpread::checkBeam(int beam) const {
-    if (beam < 0 || beam >= beams_) {
-        throw UsageError("a beam outside the point-spread function's field");
+    if (beam < 0 || beam >= lines_) {
+        throw UsageError("a beam outside the point-spread function's lines");
     }
 }
 
@@ -119,7 +145,7 @@ void PointSpread::clearBeam(int beam) {
 void PointSpread::layIntoRows(int beam) {
     // A complex value to each row (the next beams fill the rest of their cache lines), after the row's
     // border.
-    float* to = image_.data() + 2 * static_cast<std::size_t>(lateralHalf() + beam);
+    float* to = image_.data() + 2 * static_cast<std::size_t>(lateralBorder_ + beam);
     const std::size_t stride = rowStride();
     for (int v = 0; v < samples_; ++v) {
         std::memcpy(to + stride * static_cast<std::size_t>(v), line_.data() + 2 * v, 2 * sizeof(float));
@@ -130,10 +156,22 @@ const float* PointSpread::row(int row) {
     if (row < 0 || row >= samples_) {
         throw UsageError("an image row outside the point-spread function's field");
     }
-    const int half = lateralHalf();
     float* line = image_.data() + rowStride() * static_cast<std::size_t>(row);
-    reflectBorders(line + 2 * half, beams_, half);  // in place: each row has room for its borders
-    convolve(line, lateral_.data(), static_cast<int>(lateral_.size()), 2 * beams_, out_.data());
+    reflectBorders(line + 2 * lateralBorder_, lines_, lateralBorder_);  // in place: each row has room
+    // One pass per pixel phase; with a line on every pixel column the only one writes the row directly.
+    const int k = static_cast<int>(phases_.size());
+    float* to = k == 1 ? out_.data() : phaseOut_.data();
+    for (int p = 0; p < k && p < pixels_; ++p) {
+        const Phase& phase = phases_[static_cast<std::size_t>(p)];
+        const int count = (pixels_ - 1 - p) / k + 1;  // the pixels of this phase
+        convolve(line + 2 * (lateralBorder_ + phase.first), phase.taps.data(),
+                 static_cast<int>(phase.taps.size()), 2 * count, to);
+        for (int m = 0; k > 1 && m < count; ++m) {
+            const auto pixel = 2 * static_cast<std::size_t>(m * k + p);
+            out_[pixel] = phaseOut_[2 * static_cast<std::size_t>(m)];
+            out_[pixel + 1] = phaseOut_[2 * static_cast<std::size_t>(m) + 1];
+        }
+    }
     return out_.data();
 }
 

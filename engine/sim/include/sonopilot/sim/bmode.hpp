@@ -1,10 +1,11 @@
 #pragma once
 // B-mode image formation for the virtual patient: a convolution model (docs/virtual-patient.md).
 //
-// For every pixel of the image plane: the tissue there (in the undeformed neck, so speckle moves with the
-// tissue), a complex scatterer drawn from a hash of its position with the tissue's echogenicity, plus
-// specular echoes of the CCA's interfaces weighted by the angle between beam and interface normal; shadowing
-// behind air and bone; then a complex Gaussian point-spread function (axial pulse, lateral beam), the
+// Along every beam line (ProbeSpec::lineSpacingMm apart, a whole number of pixel columns) and for every pixel
+// column's scatterers around it: the tissue there (in the undeformed neck, so speckle moves with the tissue),
+// a complex scatterer drawn from a hash of its position with the tissue's echogenicity, plus specular echoes
+// of the CCA's interfaces weighted by the angle between beam and interface normal; shadowing behind air and
+// bone; then a complex Gaussian point-spread function (axial pulse, lateral beam, at every pixel), the
 // envelope, round-trip attenuation less time-gain compensation, gain, electronic noise and log compression to
 // 8 bits.
 

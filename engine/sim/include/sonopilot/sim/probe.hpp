@@ -27,6 +27,11 @@ struct ProbeSpec {
     /// the same aperture and focus).
     double axialResolutionMm = 0.25;  ///< a 2-cycle pulse at 13 MHz (wavelength 1540 m/s / 13 MHz = 0.118 mm)
     double lateralResolutionMm = 0.45;  ///< beam width at focus for a 38 mm, 13 MHz array
+    /// Beam lines are this far apart, or the nearest whole number of pixels to it: a linear array forms
+    /// some 128-256 lines over its aperture (190 over 38 mm here), fewer than the display has columns, and
+    /// the scanner interpolates between them. Within half the lateral resolution at the preset, so the
+    /// beam's profile is sampled well enough to interpolate.
+    double lineSpacingMm = 0.2;
     double dynamicRangeDb = 60.0;
     double gelMm = 0.3;  ///< coupling gel: the face still images through a gap up to this wide
     /// Whether a transmit frequency lies in the probe's band, minFrequencyMhz to the preset (to within 1e-9).
@@ -37,6 +42,10 @@ struct ProbeSpec {
     [[nodiscard]] double pixelMm() const { return depthMm / height; }
     [[nodiscard]] int imageColumns() const {
         return std::min(width, static_cast<int>(std::lround(apertureMm / pixelMm())));
+    }
+    /// Image columns from one beam line to the next (at least 1).
+    [[nodiscard]] int pixelsPerLine() const {
+        return std::max(1, static_cast<int>(std::lround(lineSpacingMm / pixelMm())));
     }
     /// Where the image lies in the frame: centred, black on either side.
     [[nodiscard]] cv::Rect imageArea() const {
