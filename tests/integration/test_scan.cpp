@@ -268,7 +268,7 @@ private slots:
     // first 30's counts over three speckle draws, 18 of 30 (18, 20 and 21 for this renderer; 22, 22 and 18
     // for the one before it, whose images differ by half a grey level), less one for the draw's own spread,
     // so that a change that loses ground there fails. One draw's count moves by 2 of 30 with changes too
-    // small to see: the guard at 22 the stop before set on one draw failed that stop's own code on another.
+    // small to see: the guard at 22 the stop before set on one draw would fail its own code on another.
     void cohortsAreHeldWithinTheLimits_data() {
         QTest::addColumn<bool>("hard");
         QTest::addColumn<int>("minSuccess");

@@ -89,9 +89,10 @@ inline std::uint32_t cellHash(const double* cellOrigin, const double* cellStep, 
     return x;
 }
 
-// The scattering field along one beam line, from the scatterers of the pixel column it lies on: at sample v,
+// The scattering field along one beam line from the scatterers of its own pixel column: at sample v,
 // weight * amp[v] * scatterer + spec[v] (the coherent echo adds to the real part). Built for AVX2 as well
-// where the CPU has it (the renderer spends much of its time here).
+// where the CPU has it (the renderer spends much of its time here). It writes the field rather than add to
+// a cleared one: that pass made `bench sim` 6-12% slower.
 __attribute__((target_clones("avx2", "default"))) void scatterBeam(const double* depth, const float* amp,
                                                                    const float* spec, float weight, int n,
                                                                    const double* cellOrigin,
@@ -552,9 +553,14 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
 
     int contactLines = 0;
     const int lines = psf_.lines();
+    const int perLine = spec_.pixelsPerLine();
+    // A pixel column's share of the line `column` columns from it: linear interpolation's, the next line
+    // taking the rest (see the scatterers below).
+    const auto columnWeight = [perLine](int column) {
+        return static_cast<float>(perLine - std::abs(column)) / static_cast<float>(perLine * perLine);
+    };
     for (int line = 0; line < lines; ++line) {
-        const double lateral =
-            (line * spec_.pixelsPerLine() + 0.5 - 0.5 * w) * dx;  // the line's pixel column
+        const double lateral = (line * perLine + 0.5 - 0.5 * w) * dx;  // the line's pixel column
         const Eigen::Vector3d face = faceCentre + xAxis * lateral;
         const double faceDepth = skinDepthMm(skin, face);
         if (faceDepth < -spec_.gelMm) {  // air under this element: nothing but the probe's own noise
@@ -719,15 +725,11 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
             return std::array<double, 3>{at.x() * invCell + kCellOffset, at.y() * invCell + kCellOffset,
                                          at.z() * invCell + kCellOffset};
         };
-        const int k = spec_.pixelsPerLine();
-        const auto weight = [k](int column) {
-            return static_cast<float>(k - std::abs(column)) / static_cast<float>(k * k);
-        };
-        scatterBeam(beamDepth_.data(), beamAmp_.data(), beamSpec_.data(), weight(0), h, cellOrigin(0).data(),
-                    cellStep.data(), seed, psf_.beamField());
-        for (int column = 1 - k; column < k; ++column) {
+        scatterBeam(beamDepth_.data(), beamAmp_.data(), beamSpec_.data(), columnWeight(0), h,
+                    cellOrigin(0).data(), cellStep.data(), seed, psf_.beamField());
+        for (int column = 1 - perLine; column < perLine; ++column) {
             if (column != 0) {
-                addScatterers(beamDepth_.data(), beamAmp_.data(), weight(column), h,
+                addScatterers(beamDepth_.data(), beamAmp_.data(), columnWeight(column), h,
                               cellOrigin(column).data(), cellStep.data(), seed, psf_.beamField());
             }
         }
