@@ -272,14 +272,21 @@ private slots:
 
     void lumenProfileAlignment_data() {
         QTest::addColumn<double>("alignedDeg");
-        QTest::newRow("inside the turn") << 2.5;
-        QTest::newRow("at its centre") << 0.0;
-        QTest::newRow("beyond its range") << -9.0;
+        QTest::addColumn<double>("expectedDeg");  // what the fit gives, looking within 12 degrees
+        QTest::newRow("inside the turn") << 2.5 << 2.5;
+        QTest::newRow("at its centre") << 0.0 << 0.0;
+        QTest::newRow("beyond its range") << -9.0 << -9.0;
+        // Beyond the window (hard0020's artery, 14 degrees off): its edge on the artery's side, so that the
+        // next turn goes that way (a cap on the squared residuals made every far p0 tie, and the first, 12
+        // degrees the wrong way, won).
+        QTest::newRow("beyond the window") << 16.0 << 12.0;
+        QTest::newRow("beyond the window, the other way") << -16.0 << -12.0;
     }
     void lumenProfileAlignment() {
         // The chord curvature of a tube seen at an angle, as measured (flattened by 0.75), with noise and a
         // leaked contour every tenth frame; a turn of +-6 degrees.
         QFETCH(double, alignedDeg);
+        QFETCH(double, expectedDeg);
         constexpr double kDeg = 3.14159265358979323846 / 180.0;
         LumenProfile profile;
         std::uint64_t state = 7;
@@ -293,7 +300,7 @@ private slots:
         }
         const auto aligned = profile.alignment(0.0, 12.0 * kDeg);
         QVERIFY(aligned);
-        QVERIFY2(std::abs(*aligned / kDeg - alignedDeg) < 1.0, qPrintable(QString::number(*aligned / kDeg)));
+        QVERIFY2(std::abs(*aligned / kDeg - expectedDeg) < 1.0, qPrintable(QString::number(*aligned / kDeg)));
         LumenProfile unmeasured;
         unmeasured.add({.pos = 0.0, .diameterMm = 6.0, .depthMm = 14.0});
         QVERIFY(!unmeasured.alignment(0.0, kDeg));

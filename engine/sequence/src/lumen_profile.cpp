@@ -16,7 +16,11 @@ constexpr double kDipFraction = 0.1;
 // The measured chord curvature over the ideal -4 sin^2 t: the contour's smoothing and the columns left out
 // at the image's edges flatten it (about 0.75 on the virtual patient, over 2-15 degrees).
 constexpr double kCurvatureGain = 0.75;
-constexpr double kMaxResidual = 0.03;  // a curvature residual counts at most this much
+// A curvature residual counts as its square up to this much, and linearly beyond (Huber's loss), so that a
+// frame whose contour leaked weighs little. A hard cap on the square instead made every p0 far from the
+// frames' fit cost the same: with the alignment beyond the window (hard0020, 14 degrees off with the window
+// at 12), the first of them won, 12 degrees the wrong way, and the vessel was lost there.
+constexpr double kMaxResidual = 0.03;
 }  // namespace
 
 void LumenProfile::add(const Sample& sample) noexcept {
@@ -166,7 +170,8 @@ std::optional<double> LumenProfile::alignment(double anchor, double within) cons
     }
     // The p0 whose c = -4 k (p - p0)^2 fits best, with k fixed: fitting k as well lets a flat profile (near
     // alignment, where the specular intima bends the chord) put p0 anywhere, where a fixed k puts it at the
-    // flat part. Residuals are clipped, so a frame whose contour leaked weighs little.
+    // flat part. Large residuals count linearly (kMaxResidual), so a frame whose contour leaked weighs little
+    // while a p0 the wrong way still costs more than one towards the frames' fit.
     double bestResidual = std::numeric_limits<double>::infinity();
     std::optional<double> best;
     for (double p0 = -within; p0 <= within; p0 += kStepRad) {
@@ -174,7 +179,8 @@ std::optional<double> LumenProfile::alignment(double anchor, double within) cons
         for (std::size_t i = lo; i <= hi; ++i) {
             if (const auto& c = samples_[i].chordCurvature) {
                 const double e = *c + 4.0 * kCurvatureGain * (samples_[i].pos - p0) * (samples_[i].pos - p0);
-                residual += std::min(e * e, kMaxResidual * kMaxResidual);
+                const double a = std::abs(e);
+                residual += a <= kMaxResidual ? a * a : kMaxResidual * (2.0 * a - kMaxResidual);
             }
         }
         if (residual < bestResidual) {
