@@ -255,9 +255,20 @@ private slots:
             state = state * 6364136223846793005ULL + 1442695040888963407ULL;
             const double u = static_cast<double>(state >> 11U) / 9007199254740992.0 - 0.5;
             const double score = 300.0 + 500.0 * std::exp(-0.5 * (a + 3.0) * (a + 3.0)) + 200.0 * u;
-            profile.add(
-                {.pos = a * kDeg, .diameterMm = 6.0, .depthMm = 14.0, .score = static_cast<int>(score)});
+            // The double line alone peaks elsewhere, at +2 deg, over a floor of nothing.
+            const double line = 400.0 * std::exp(-2.0 * (a - 2.0) * (a - 2.0)) + 20.0 * u;
+            profile.add({.pos = a * kDeg,
+                         .diameterMm = 6.0,
+                         .depthMm = 14.0,
+                         .score = static_cast<int>(score),
+                         .lineScore = static_cast<int>(std::max(0.0, line))});
         }
+        const auto linePeak =
+            profile.scorePeak(0.0, 0.25 * kDeg, 0.0, 6.0 * kDeg, &LumenProfile::Sample::lineScore);
+        QVERIFY(linePeak);
+        QVERIFY2(std::abs(linePeak->pos / kDeg - 2.0) < 0.3,
+                 qPrintable(QString::number(linePeak->pos / kDeg)));
+        QVERIFY(linePeak->mean > 10.0 * std::max(1.0, linePeak->typical));
         const auto peak = profile.scorePeak(0.0, 0.75 * kDeg, 0.0, 6.0 * kDeg);
         QVERIFY(peak);
         QVERIFY2(std::abs(peak->pos / kDeg + 3.0) < 0.5, qPrintable(QString::number(peak->pos / kDeg)));

@@ -191,9 +191,18 @@ private slots:
         SyntheticSpec merged;
         merged.intima = false;
         BModeAnalyzer analyzer;
-        const int withIntima = analyzer.analyze(makeFrame(onAxis).grey, onAxis.spacingMm).farWall.intimaScore;
-        const int without = analyzer.analyze(makeFrame(merged).grey, merged.spacingMm).farWall.intimaScore;
-        QVERIFY2(withIntima > without + 100, qPrintable(QString("%1 vs %2").arg(withIntima).arg(without)));
+        const WallLayers withIntima = analyzer.analyze(makeFrame(onAxis).grey, onAxis.spacingMm).farWall;
+        const WallLayers without = analyzer.analyze(makeFrame(merged).grey, merged.spacingMm).farWall;
+        QVERIFY2(withIntima.intimaScore > without.intimaScore + 100,
+                 qPrintable(QString("%1 vs %2").arg(withIntima.intimaScore).arg(without.intimaScore)));
+        // The double line alone: the on-axis wall's two lines, most of its score; the merged wall's single
+        // line (the paper's score still counts it) nothing or next to it.
+        QVERIFY2(withIntima.doubleLineScore > withIntima.intimaScore / 2 &&
+                     withIntima.doubleLineScore <= withIntima.intimaScore,
+                 qPrintable(QString("%1 of %2").arg(withIntima.doubleLineScore).arg(withIntima.intimaScore)));
+        QVERIFY2(without.doubleLineScore * 4 < without.intimaScore,
+                 qPrintable(QString("%1 of %2").arg(without.doubleLineScore).arg(without.intimaScore)));
+        QCOMPARE(withIntima.doubleLineScore % 2, 0);  // two counted candidates per column
     }
 
     // A caller may leave out the walls' layers it does not read: those come back empty with a score of 0,
@@ -224,6 +233,7 @@ private slots:
         QCOMPARE(a.cca.farWall.size(), full.cca.farWall.size());
         QCOMPARE(a.contact.tissueVisible, full.contact.tissueVisible);
         QCOMPARE(a.farWall.intimaScore, far ? full.farWall.intimaScore : 0);
+        QCOMPARE(a.farWall.doubleLineScore, far ? full.farWall.doubleLineScore : 0);
         QCOMPARE(a.farWall.li.size(), far ? full.farWall.li.size() : std::size_t{0});
         QCOMPARE(a.farWall.imtMm.has_value(), far && full.farWall.imtMm.has_value());
         QCOMPARE(a.nearWall.li.size(), near ? full.nearWall.li.size() : std::size_t{0});

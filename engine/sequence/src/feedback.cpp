@@ -87,6 +87,7 @@ ImageFeedback feedbackFrom(const ultrasound::FrameAnalysis& a, const ultrasound:
             f.depthMm = (static_cast<double>(c.y) - r.y) * mm;
         }
         f.intimaScore = a.farWall.intimaScore;
+        f.doubleLineScore = a.farWall.doubleLineScore;
         f.chordCurvature = curvatureOf(a.cca.nearWall, a.cca.farWall, r.x + 0.5 * r.width, mm);
     }
     return f;

@@ -119,7 +119,7 @@ std::optional<LumenProfile::Extent> LumenProfile::extent(double anchor) const {
 }
 
 std::optional<LumenProfile::ScorePeak> LumenProfile::scorePeak(double anchor, double halfWidth, double around,
-                                                               double within) const {
+                                                               double within, int Sample::*score) const {
     const auto found = run(anchor);
     if (!found) {
         return std::nullopt;
@@ -129,7 +129,7 @@ std::optional<LumenProfile::ScorePeak> LumenProfile::scorePeak(double anchor, do
     std::array<int, kCapacity> scores{};
     std::size_t n = 0;
     for (std::size_t i = lo; i <= hi; ++i) {
-        scores[n++] = samples_[i].score;
+        scores[n++] = samples_[i].*score;
         if (std::abs(samples_[i].pos - around) > within) {
             continue;
         }
@@ -137,7 +137,7 @@ std::optional<LumenProfile::ScorePeak> LumenProfile::scorePeak(double anchor, do
         int count = 0;
         for (std::size_t j = lo; j <= hi; ++j) {
             if (std::abs(samples_[j].pos - samples_[i].pos) <= halfWidth) {
-                sum += samples_[j].score;
+                sum += samples_[j].*score;
                 ++count;
             }
         }

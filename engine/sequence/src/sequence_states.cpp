@@ -57,11 +57,12 @@ constexpr double kMinScoreRise = 0.1;  // hold: the peak must stand this far abo
 constexpr double kNarrowedFraction = 0.85;
 constexpr double kSameVeinDepthMm = 2.5;  // a vessel this close in depth to a rejected vein, there, is it
 
-LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score) {
+LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score, int lineScore = 0) {
     return f.vessel ? LumenProfile::Sample{.pos = pos,
                                            .diameterMm = f.diameterMm,
                                            .depthMm = f.depthMm,
                                            .score = score,
+                                           .lineScore = lineScore,
                                            .chordCurvature = f.chordCurvature}
                     : LumenProfile::Sample{.pos = pos};
 }
@@ -560,10 +561,13 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     };
     // The intima score of a frame is the median of the phase's last three, against speckle.
     int score = 0;
+    int lineScore = 0;  // the same for the double line alone
     const bool fresh = image_ && image_->frameS >= phaseS_ && image_->vessel;
     if (fresh) {
+        recentLine_[recentCount_ % recent_.size()] = image_->doubleLineScore;
         recent_[recentCount_++ % recent_.size()] = image_->intimaScore;
         score = median(recent_, std::min<std::size_t>(recentCount_, recent_.size()));
+        lineScore = median(recentLine_, std::min<std::size_t>(recentCount_, recent_.size()));
     }
     // Where the setpoint stands along this scan now: frames are placed by where it stood when they were
     // taken. The command runs ahead of the setpoint (the limiter's smoothing), and a result arrives a
@@ -586,7 +590,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
             if (image_ && image_->frameS >= phaseS_) {
-                profile_.add(sampleAt(placedAt(image_->frameS), *image_, score));
+                profile_.add(sampleAt(placedAt(image_->frameS), *image_, score, lineScore));
             }
             if (sweepPos_ < range) {
                 break;
@@ -632,7 +636,16 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                     // Only a clear peak: where the intima does not show (an artery pitched across the
                     // image, say) the best score near the widest is speckle, anywhere within the window.
                     if (best->mean >= kClearScoreRatio * best->typical) {
-                        peakAt_ = best->pos;
+                        // Where the double line alone peaks clearly, there: the paper's score also counts
+                        // the adventitia's single line, which shows off the axis too (on the default 30,
+                        // aligned, 0.6 mm off it keeps 78% of its value on the axis, the double line 58%).
+                        // Our refinement; the score's rules (80%, 50%) stay the paper's.
+                        const auto line =
+                            profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kLastPassScoreNearMm,
+                                               &LumenProfile::Sample::lineScore);
+                        const bool clearLine =
+                            line && line->mean > 0.0 && line->mean >= kClearScoreRatio * line->typical;
+                        peakAt_ = clearLine ? line->pos : best->pos;
                     } else if (realigned_ < kMaxRealigns) {
                         // No intima across the artery: the array is not aligned with it (the z pass was
                         // misled by breathing, or the neck moved since). Onto the widest, and the z pass

@@ -60,6 +60,7 @@ void clearLayers(WallLayers& out) {
     out.li.clear();
     out.ma.clear();
     out.intimaScore = 0;
+    out.doubleLineScore = 0;
     out.imtPx.reset();
     out.imtMm.reset();
 }
@@ -244,6 +245,7 @@ void detectWall(const Geometry& g, const AnalysisParams& params, const CcaWorksp
             ws.liY[ux] = kept[0];
         }
     }
+    out.doubleLineScore = 2 * both;
     if (both >= std::max(params.minContinuousPx, width / 5)) {
         out.imtPx = median(ws.window, ws.window.size());
         if (g.spacingKnown) {

@@ -43,6 +43,7 @@ struct ImageFeedback {
     double centreOffsetMm = 0.0;  ///< of the lumen's centre from the image's centre column, along probe x
     double depthMm = 0.0;         ///< of the lumen's centre below the face
     int intimaScore = 0;          ///< the far wall's (the paper's score)
+    int doubleLineScore = 0;      ///< the far wall's, of the columns showing both lines (WallLayers)
     /// The quadratic coefficient of the squared diameter along the array, d^2(x) = a + b x + c x^2 (x in mm
     /// from the image centre): a plane at an angle t to a tube of radius R cuts it at a distance growing
     /// with x sin t, so c = -4 sin^2 t, whatever the plane's offset. Near 0 when aligned; none without

@@ -26,6 +26,7 @@ public:
         double diameterMm = 0.0;
         double depthMm = 0.0;  ///< of the lumen's centre
         int score = 0;         ///< intima score
+        int lineScore = 0;     ///< double-line score (ImageFeedback::doubleLineScore)
         std::optional<double> chordCurvature;
     };
 
@@ -56,10 +57,11 @@ public:
         double mean = 0.0;     ///< that average
         double typical = 0.0;  ///< the median score over the vessel's run
     };
-    /// Where the intima score, averaged over `halfWidth` either side, is highest over the same vessel's run,
-    /// among the samples within `within` of `around`.
+    /// Where the intima score (or the one `score` names), averaged over `halfWidth` either side, is highest
+    /// over the same vessel's run, among the samples within `within` of `around`.
     [[nodiscard]] std::optional<ScorePeak> scorePeak(double anchor, double halfWidth, double around,
-                                                     double within) const;
+                                                     double within,
+                                                     int Sample::*score = &Sample::score) const;
     /// Where the array is aligned with the vessel (a turn's positions in rad), from the chord curvature over
     /// the vessel's run, searched within `within` of the turn's centre; empty without enough samples.
     [[nodiscard]] std::optional<double> alignment(double anchor, double within) const;

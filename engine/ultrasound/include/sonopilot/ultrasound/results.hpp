@@ -56,6 +56,9 @@ struct WallLayers {
     Polyline li;          ///< lumen-intima interface, one point per sampled column where found
     Polyline ma;          ///< media-adventitia interface
     int intimaScore = 0;  ///< continuous candidate pixels (paper's score)
+    /// Those of the pixel columns where both candidates count: the double line alone. The paper's score also
+    /// counts the adventitia's single line, which an off-axis plane still shows.
+    int doubleLineScore = 0;
     std::optional<double> imtPx;
     std::optional<double> imtMm;
 };
