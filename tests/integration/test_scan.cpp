@@ -4,7 +4,10 @@
 // image; and the 30-subject default cohort, held at 95% or better, every run of which stays inside the safety
 // limits.
 
+#include <QTemporaryDir>
 #include <QtTest>
+#include <cmath>
+#include <fstream>
 #include <mutex>
 #include <optional>
 
@@ -14,6 +17,8 @@
 #include "sonopilot/devices/simulated_drives.hpp"
 #include "sonopilot/runtime/scan.hpp"
 #include "sonopilot/sim/cohort.hpp"
+
+#include <nlohmann/json.hpp>
 
 using namespace sonopilot;
 
@@ -62,9 +67,64 @@ std::vector<std::string> visited(const runtime::ScanReport& r) {
 class TestScan : public QObject {
     Q_OBJECT
 
+    // The run's record (--record): its transitions are the report's states, in order and each with its
+    // reason; a line for every frame analysed, with every field and the virtual patient's ground truth; the
+    // intima's scores only where the sequence reads them.
+    static void checkRecord(const QString& path, const runtime::ScanReport& r,
+                            const runtime::ScanOptions& o) {
+        std::ifstream in(path.toStdString());
+        QVERIFY2(in, qPrintable(path));
+        std::vector<std::string> transitions;
+        std::string state = "idle";
+        int frames = 0;
+        int lastFrame = -1;
+        int linesShown = 0;
+        double lastOffsetMm = -1.0;
+        for (std::string line; std::getline(in, line);) {
+            const auto j = nlohmann::json::parse(line);
+            if (j.contains("transition")) {
+                QCOMPARE(j["from"].get<std::string>(), state);
+                QVERIFY(!j["reason"].get<std::string>().empty());
+                state = j["transition"].get<std::string>();
+                transitions.push_back(state);
+                continue;
+            }
+            for (const char* key :
+                 {"frame", "t", "ok", "vessel", "clear", "diameter_mm", "intima", "double_line",
+                  "chord_curvature", "depth_mm", "followed_depth_mm", "contact", "true_plane_offset_mm",
+                  "true_axis_y_mm", "true_plane_angle_deg", "no_vessel", "true_indentation_mm"}) {
+                QVERIFY2(j.contains(key), key);
+            }
+            ++frames;
+            QVERIFY(j["frame"].get<int>() > lastFrame);
+            lastFrame = j["frame"].get<int>();
+            const int intima = j["intima"].get<int>();
+            const int doubleLine = j["double_line"].get<int>();
+            // Two of the score's counted candidates in each column showing both lines.
+            QVERIFY(doubleLine >= 0 && doubleLine % 2 == 0 && doubleLine <= intima);
+            if (state != "intima_search" && state != "holding") {
+                QCOMPARE(intima, 0);
+            }
+            linesShown += doubleLine > 0 ? 1 : 0;
+            lastOffsetMm = j["true_plane_offset_mm"].get<double>();
+            QCOMPARE(lastOffsetMm, std::abs(j["true_axis_y_mm"].get<double>()));
+        }
+        std::vector<std::string> reported;
+        for (const auto& [name, s] : r.states) {
+            reported.push_back(name);
+        }
+        QCOMPARE(transitions, reported);
+        QVERIFY2(std::abs(frames - r.simTimeS * o.fps) <= 2.0, qPrintable(QString::number(frames)));
+        QVERIFY(linesShown > 0);
+        QVERIFY(std::abs(lastOffsetMm - r.planeOffsetMm) < 0.05);
+    }
+
 private slots:
     void aSubjectIsScannedToAHold() {
-        const runtime::ScanReport r = runtime::runScan(typicalSubject(), withRobot("sim"));
+        QTemporaryDir recordDir;
+        runtime::ScanOptions options;
+        options.recordDir = recordDir.path().toStdString();
+        const runtime::ScanReport r = runtime::runScan(typicalSubject(), withRobot("sim"), options);
         qInfo("%s", r.toJson().dump().c_str());
         QVERIFY2(r.success, r.toJson().dump().c_str());
         QCOMPARE(r.outcome, std::string("holding"));
@@ -86,6 +146,7 @@ private slots:
         // The modelled 20 ms of acquisition and analysis, plus at most a control cycle (0.1 ms bins).
         QVERIFY2(r.latency.quantile(0.5) >= 19.9 && r.latency.quantile(0.99) < 26.0,
                  qPrintable(QString::number(r.latency.quantile(0.5))));
+        checkRecord(recordDir.filePath(QString::fromStdString(typicalSubject().id) + ".jsonl"), r, options);
     }
 
     // Recovery: the patient turns the head during the hold (a rotation about the neck's axis and a shift, as

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -60,7 +61,7 @@ public:
         }
     }
     // A frame's analysis, with the virtual patient's ground truth when the frame was taken.
-    void frame(const sequence::ImageFeedback& f, double planeOffsetMm, double planeAngleRad,
+    void frame(const sequence::ImageFeedback& f, double axisAcrossMm, double planeAngleRad,
                double indentationMm) {
         if (out_.is_open()) {
             out_ << nlohmann::json{{"frame", f.frameIndex},
@@ -70,11 +71,13 @@ public:
                                    {"clear", f.clear},
                                    {"diameter_mm", f.diameterMm},
                                    {"intima", f.intimaScore},
+                                   {"double_line", f.doubleLineScore},
                                    {"chord_curvature", f.chordCurvature.value_or(0.0)},
                                    {"depth_mm", f.depthMm},
                                    {"followed_depth_mm", f.followedDiameterMm ? f.followedDepthMm : -1.0},
                                    {"contact", f.tissueVisible},
-                                   {"true_plane_offset_mm", planeOffsetMm},
+                                   {"true_plane_offset_mm", std::abs(axisAcrossMm)},
+                                   {"true_axis_y_mm", axisAcrossMm},
                                    {"true_plane_angle_deg", planeAngleRad * 180.0 / 3.14159265358979323846},
                                    {"no_vessel", f.noVesselReason != nullptr ? f.noVesselReason : ""},
                                    {"true_indentation_mm", indentationMm}}
@@ -229,7 +232,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
     struct Pending {
         double atS;
         sequence::ImageFeedback feedback;
-        double planeOffsetMm;
+        double axisAcrossMm;
         double planeAngleRad;
         double indentationMm;
         bool showsCca;
@@ -250,7 +253,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
                 const auto feedback = rig.analysis().process(*frame, rig.source(),
                                                              t + options.analysisLatencyS, rig.pilot().cue());
                 const sim::RenderedFrame& truth = rig.source().lastFrame();
-                pending.push_back({t + options.analysisLatencyS, feedback, truth.planeOffsetMm,
+                pending.push_back({t + options.analysisLatencyS, feedback, truth.axisAcrossMm,
                                    truth.planeAngleRad, truth.indentationMm,
                                    truth.showsCcaAt(feedback.depthMm)});
             }
@@ -258,7 +261,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
         while (!pending.empty() && pending.front().atS <= t + 1e-9) {
             rig.pilot().results().publish(pending.front().feedback);
             held.score(pending.front().feedback, pending.front().showsCca);
-            record.frame(pending.front().feedback, pending.front().planeOffsetMm,
+            record.frame(pending.front().feedback, pending.front().axisAcrossMm,
                          pending.front().planeAngleRad, pending.front().indentationMm);
             pending.pop_front();
         }

@@ -606,8 +606,8 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 !y && best && best->mean >= kClearScoreRatio * best->typical) {
                 peak = best->pos;
             }
-            kLog.log(log::Level::Debug, "intima search pass %d (%s): %zu samples, peak %s%.2f %s",
-                     intimaPass_ + 1, y ? "y" : "z", profile_.size(), peak ? "" : "none ",
+            kLog.log(log::Level::Debug, "intima search pass %d (%s) at %.2f s: %zu samples, peak %s%.2f %s",
+                     intimaPass_ + 1, y ? "y" : "z", in.tS, profile_.size(), peak ? "" : "none ",
                      peak ? (y ? *peak : *peak / kDeg) : 0.0, y ? "mm" : "deg");
             if (!peak) {
                 if (++intimaAttempts_ > params_.maxIntimaAttempts) {

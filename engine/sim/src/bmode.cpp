@@ -471,7 +471,8 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         const Eigen::Vector3d u = a.ccaAxis.normalized();
         const Eigen::Vector3d onBeam = faceCentre + zAxis * (a.ccaCentre - faceCentre).dot(zAxis);
         const Eigen::Vector3d nearest = a.ccaCentre + u * (onBeam - a.ccaCentre).dot(u);
-        frame_.planeOffsetMm = std::abs(yAxis.dot(nearest - faceCentre));
+        frame_.axisAcrossMm = yAxis.dot(nearest - faceCentre);
+        frame_.planeOffsetMm = std::abs(frame_.axisAcrossMm);
         frame_.planeAngleRad = std::asin(std::min(1.0, std::abs(yAxis.dot(u))));
     }
 

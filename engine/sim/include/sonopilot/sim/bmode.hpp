@@ -27,6 +27,7 @@ struct RenderedFrame {
     double contactFraction = 0.0;  ///< of the array in contact with the skin (through the gel)
     double indentationMm = 0.0;    ///< of the face centre below the undeformed skin
     double planeOffsetMm = 0.0;    ///< distance of the image plane from the CCA's axis, at the image centre
+    double axisAcrossMm = 0.0;     ///< the same, signed: where the axis lies along the probe's y (elevation)
     double planeAngleRad = 0.0;    ///< angle between the CCA's axis and the image plane
     /// Where the centre beam passes the CCA's axis, in the image: mm below the face, the probe's press
     /// applied (the tissue above the artery is squashed and the artery moves down with it). NaN where the
