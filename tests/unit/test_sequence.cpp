@@ -3,6 +3,8 @@
 
 #include <QtTest>
 
+#include <functional>
+
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/errors.hpp"
 #include "sonopilot/sequence/lumen_profile.hpp"
@@ -15,6 +17,13 @@ using namespace sonopilot::sequence;
 namespace {
 
 constexpr double kCycleS = 0.005;
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
+
+// How far `pose` is turned about the beam (probe z) from `from`, in radians.
+double turnAboutBeam(const Eigen::Isometry3d& from, const Eigen::Isometry3d& pose) {
+    const Eigen::Matrix3d r = from.linear().transpose() * pose.linear();
+    return std::atan2(r(1, 0), r(0, 0));
+}
 
 // The probe's Start pose: 150 mm below the base, the beam along base -z.
 Eigen::Isometry3d startPose() {
@@ -34,6 +43,8 @@ struct Script {
 
     explicit Script(SequenceParams p = {}) : seq(p) {}
 
+    /// The limiter between the sequence and the robot, where a test needs one: the setpoint for a target.
+    std::function<Eigen::Isometry3d(const Eigen::Isometry3d&)> limiter;
     std::optional<double> forceN;  ///< the robot's measured contact force, where it measures one
     /// Or a spring: the force grows by `stiffnessNPerMm` per mm the setpoint lies below `skinZ` (base z).
     std::optional<double> skinZ;
@@ -51,7 +62,7 @@ struct Script {
                 : forceN;
         last = seq.cycle(in);
         if (last.target) {
-            setpoint = *last.target;
+            setpoint = limiter ? limiter(*last.target) : *last.target;
         }
         return last;
     }
@@ -151,6 +162,18 @@ struct Script {
             (void)cycle(image(true, true));
             run(0.5, false);
         }
+    }
+    // On through the CCA search to the IJV test, the search's frames from `scene(seconds into the search)`.
+    template <typename Scene>
+    void searchAlong(Scene scene) {
+        reachCcaSearch();
+        const double searchS = t;
+        runUntil(State::IjvTest, 120.0, [&] { return scene(t - searchS); });
+    }
+    // On to the intima search on a clear 7 mm artery 15 mm deep, which shows wherever the probe scans.
+    void reachIntimaSearch() {
+        reachCcaSearch();
+        runUntil(State::IntimaSearch, 120.0, [&] { return vesselFrame(); });
     }
     // On to a hold on a clear 7 mm artery 15 mm deep, which shows wherever the probe scans.
     void reachHolding() {
@@ -368,6 +391,8 @@ private slots:
         light.set("sequence.ijv_light_force_n=9.0");  // at the press's cap: the IJV press would have no room
         QVERIFY_THROWS_EXCEPTION(ConfigError, (void)sequenceParamsFromConfig(light));
         QCOMPARE(p.holdLowFrames, 30);
+        QCOMPARE(p.maxCcaDiameterMm,
+                 SequenceParams{}.maxCcaDiameterMm);  // the config's default is the struct's
     }
 
     // The analysis finds the intima only where the sequence reads it: not in the searches before the
@@ -750,12 +775,8 @@ private slots:
     // analysis' followed lumen from there on, through the press and into the intima search.
     void theIjvTestFollowsTheVesselCrossed() {
         Script s;
-        s.reachCcaSearch();
-        QCOMPARE(s.seq.state(), State::CcaSearch);
         // The vessel shows only on the way out: back at its widest the frames miss it.
-        const double searchS = s.t;
-        s.runUntil(State::IjvTest, 120.0, [&] {
-            const double sinceS = s.t - searchS;
+        s.searchAlong([&](double sinceS) {
             return sinceS > 3.0 && sinceS < 4.5 ? s.vesselFrame(15.0, false) : s.image(true);
         });
         QCOMPARE(s.seq.state(), State::IjvTest);
@@ -858,8 +879,7 @@ private slots:
         QFETCH(double, scorePeakMm);
         QFETCH(double, stopMm);
         Script s;
-        s.reachCcaSearch();
-        s.runUntil(State::IntimaSearch, 120.0, [&] { return s.vesselFrame(); });
+        s.reachIntimaSearch();
         QCOMPARE(s.seq.state(), State::IntimaSearch);
         // The artery's axis lies 0.4 mm across from where the search began.
         const Eigen::Isometry3d entry = s.setpoint;
@@ -878,16 +898,11 @@ private slots:
     // pass misled by breathing, or the neck turned since): the z pass runs again, then the last pass, and the
     // hold is aligned and on the axis. Here the artery turns 3 degrees as the last pass begins.
     void aLastPassWithoutTheIntimaAlignsAgain() {
-        constexpr double kDegree = 3.14159265358979323846 / 180.0;
         Script s;
-        s.reachCcaSearch();
-        s.runUntil(State::IntimaSearch, 120.0, [&] { return s.vesselFrame(); });
+        s.reachIntimaSearch();
         QCOMPARE(s.seq.state(), State::IntimaSearch);
         const Eigen::Isometry3d entry = s.setpoint;
-        const auto yawDeg = [&] {
-            const Eigen::Matrix3d r = entry.linear().transpose() * s.setpoint.linear();
-            return std::atan2(r(1, 0), r(0, 0)) / kDegree;
-        };
+        const auto yawDeg = [&] { return turnAboutBeam(entry, s.setpoint) / kDegree; };
         // The artery's axis lies 0.4 mm across from where the search began.
         const auto offsetMm = [&] { return s.acrossFromMm(entry) - 0.4; };
         double arteryYawDeg = 0.0;
@@ -914,6 +929,69 @@ private slots:
         QCOMPARE(arteryYawDeg, 3.0);
         QVERIFY2(std::abs(yawDeg() - arteryYawDeg) < 0.5, qPrintable(QString::number(yawDeg())));
         QVERIFY2(std::abs(offsetMm()) < 0.2, qPrintable(QString::number(offsetMm())));
+    }
+
+    // A lumen wider than any CCA (the IJV, or the IJV and the artery in one band) is passed over without the
+    // IJV test; the search goes on to the next vessel. Narrower ones are tested.
+    void aLumenWiderThanACcaIsPassedOver_data() {
+        QTest::addColumn<double>("firstMm");  // the first vessel's diameter, 15 mm deep
+        QTest::addColumn<double>("testedDepthMm");
+        const double widest = SequenceParams{}.maxCcaDiameterMm;
+        QTest::newRow("wider than a CCA") << widest + 1.0 << 25.0;
+        QTest::newRow("as wide as a wide CCA") << widest - 1.0 << 15.0;
+    }
+    void aLumenWiderThanACcaIsPassedOver() {
+        QFETCH(double, firstMm);
+        QFETCH(double, testedDepthMm);
+        Script s;
+        // Along the path: tissue, the first vessel for 2 s, tissue, then a 7 mm vessel 25 mm deep.
+        s.searchAlong([&](double sinceS) {
+            if (sinceS > 1.0 && sinceS < 3.0) {
+                ImageFeedback f = s.vesselFrame(15.0, false);
+                f.diameterMm = firstMm;
+                return f;
+            }
+            return sinceS > 4.0 && sinceS < 6.0 ? s.vesselFrame(25.0, false) : s.image(true);
+        });
+        QCOMPARE(s.seq.state(), State::IjvTest);
+        QVERIFY(s.seq.followDepthMm());
+        QCOMPARE(*s.seq.followDepthMm(), testedDepthMm);
+    }
+
+    // The limiter can hold the setpoint short of a commanded peak (the command outside the orientation cone
+    // or the workspace): the approach stops where it holds, instead of waiting there until the state's
+    // timeout. Here the setpoint turns only 70% of the way past 0.5 degrees, and the artery lies at 2
+    // degrees.
+    void theApproachStopsWhereTheLimiterHoldsTheProbe() {
+        Script s;
+        s.reachIntimaSearch();
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        const Eigen::Isometry3d entry = s.setpoint;
+        const auto yawOf = [&](const Eigen::Isometry3d& pose) { return turnAboutBeam(entry, pose); };
+        s.limiter = [&](const Eigen::Isometry3d& target) {
+            const double yaw = yawOf(target);
+            const double free = 0.5 * kDegree;
+            const double held =
+                std::abs(yaw) <= free ? yaw : std::copysign(free + 0.7 * (std::abs(yaw) - free), yaw);
+            Eigen::Isometry3d p = target;
+            p.linear() =
+                target.linear() * Eigen::AngleAxisd(held - yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+            return p;
+        };
+        const double arteryYawDeg = 2.0;
+        const auto frameHere = [&] {
+            const double u = s.acrossFromMm(entry);
+            const double across = u / 0.25;
+            const double turn = (yawOf(s.setpoint) / kDegree - arteryYawDeg) / 0.5;
+            return s.arteryFrame(u, std::exp(-0.5 * (across * across + turn * turn)));
+        };
+        const double fromS = s.t;
+        s.runUntil(State::Holding, 60.0, frameHere);
+        QCOMPARE(s.seq.state(), State::Holding);
+        QVERIFY2(s.t - fromS < 0.5 * SequenceParams{}.stateTimeoutS,
+                 qPrintable(QString::number(s.t - fromS)));
+        QVERIFY2(std::abs(yawOf(s.setpoint) / kDegree - arteryYawDeg) < 0.5,
+                 qPrintable(QString::number(yawOf(s.setpoint) / kDegree)));
     }
 
     void startIsRefusedWhileTheRobotIsNotReady() {

@@ -92,6 +92,12 @@ void addSequenceKeys(Schema& s) {
                  "IJV test: where the force measures more, the probe first lifts until it is this light, so "
                  "that the vein is measured before it is squashed and the press has room below "
                  "sequence.max_press_force_n (a dim image finds the skin late, by force)."));
+    s.add(
+        number("sequence.max_cca_diameter_mm", 12.0, 0.0, 30.0,
+               "CCA search: a lumen measured wider than this at its widest is not the CCA (adults' CCA is "
+               "6.1-6.5 +- 1 mm, Krejza 2006; the measured chord runs to some 15% over it): the IJV, or the "
+               "IJV and the CCA in one band. It is passed over without the IJV test (our addition; 0: "
+               "off)."));
     s.add(number("sequence.ijv_change_threshold", 0.3, 0.05, 0.9,
                  "IJV test: relative diameter change under the press that marks the IJV."));
     s.add(integer(

@@ -27,6 +27,7 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.maxPressForceN = n("sequence.max_press_force_n");
     p.contactForceN = n("sequence.contact_force_n");
     p.ijvLightForceN = n("sequence.ijv_light_force_n");
+    p.maxCcaDiameterMm = n("sequence.max_cca_diameter_mm");
     p.ijvChangeThreshold = n("sequence.ijv_change_threshold");
     p.maxIjvAttempts = i("sequence.max_ijv_attempts");
     p.ijvExclusionMm = n("sequence.ijv_exclusion_mm");

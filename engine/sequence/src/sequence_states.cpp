@@ -38,8 +38,11 @@ constexpr double kLastPassScoreNearMm = 1.25;
 constexpr double kScoreWindowMm = 0.15;          // y, last pass: the score is averaged this far either side
 constexpr double kArrivedAlongMm = 0.05;         // y: the setpoint is at the peak this close to it
 constexpr double kArrivedAboutRad = 0.1 * kDeg;  // z: likewise
-constexpr double kNearSkinMm = 4.0;   // surface path: the last part of each step down is at approach speed
-constexpr int kPeakFrames = 20;       // y, last pass: frames at the peak (a heartbeat) that may show the 80%
+constexpr double kNearSkinMm = 4.0;  // surface path: the last part of each step down is at approach speed
+constexpr int kPeakFrames = 20;
+constexpr double kSettleAtPeakS =
+    1.0;  // y, z: the setpoint this long short of the commanded peak stops there       // y, last pass:
+          // frames at the peak (a heartbeat) that may show the 80%
 constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
 constexpr double kMaxCrossMm = 15.0;  // or after this far across it
 constexpr int kMaxRecentres = 2;
@@ -92,6 +95,8 @@ void ProbeSequence::setPhase(Phase phase) {
     phase_ = phase;
     recentCount_ = 0;
     framesAtPeak_ = -1;
+    commandAtPeakS_.reset();
+    heldShortAt_.reset();
     phaseS_ = lastS_;
     anchor_ = cmd_;
     travelMm_ = 0.0;
@@ -326,6 +331,21 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
                 profile_.extent(crossFromS_) ? crossFromS_ : profile_.longestRun().value_or(crossFromS_);
             const auto peak = profile_.peak(anchor);
             const auto extent = profile_.extent(anchor);
+            // A lumen wider than any CCA is not one: the IJV (11 +- 3 mm), or the IJV and the artery cut in
+            // one band where the plane passes between them. The press may not tell (a vein pressed against
+            // the artery, a press stopped at its force limit): on the hard cohort three such bands
+            // of 12.6-13.8 mm passed the IJV test and were held. Passed over, the search goes on along the
+            // path. (Ours.)
+            if (peak && extent && params_.maxCcaDiameterMm > 0.0 &&
+                extent->widestMm > params_.maxCcaDiameterMm) {
+                kLog.log(
+                    log::Level::Info,
+                    "CCA search: a lumen %.1f mm wide at its widest, %.1f mm along the path, is wider than "
+                    "a CCA (%.1f mm): passed over",
+                    extent->widestMm, *peak * path_.mmPerUnit(*peak), params_.maxCcaDiameterMm);
+                setPhase(Phase::Sweep);
+                return;
+            }
             if (peak && extent) {
                 peakAt_ = *peak;
                 crossLoS_ = extent->from;
@@ -688,7 +708,29 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                                         : std::max(peakAt_, sweepPos_ - speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
             const double arrival = y ? kArrivedAlongMm : kArrivedAboutRad;
-            if (sweepPos_ != peakAt_ || std::abs(placedNow - peakAt_) > arrival) {
+            if (sweepPos_ != peakAt_) {
+                break;
+            }
+            if (!commandAtPeakS_) {
+                commandAtPeakS_ = in.tS;
+            }
+            if (!heldShortAt_ && std::abs(placedNow - peakAt_) > arrival) {
+                if (in.tS - *commandAtPeakS_ < kSettleAtPeakS) {
+                    break;
+                }
+                // The limiter holds the setpoint short of the command: the command lies outside the
+                // orientation cone (the surface path's turns and a search angle of 10-20 degrees use most of
+                // it) or the workspace, and the setpoint stays on its edge. The stop is where it holds.
+                // Waiting for the command instead stalled here until the state's timeout (hard0066: 27 s,
+                // 0.15 degrees short of the z pass's peak).
+                heldShortAt_ = placedNow;
+                kLog.log(
+                    log::Level::Debug,
+                    "intima search: the limiter holds the probe %.2f %s short of the peak: stopping there",
+                    y ? placedNow - peakAt_ : (placedNow - peakAt_) / kDeg, y ? "mm" : "deg");
+            }
+            const double stopAt = heldShortAt_.value_or(peakAt_);
+            if (std::abs(placedNow - stopAt) > arrival) {
                 break;
             }
             const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
@@ -700,7 +742,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             if (finalPass) {
                 // The paper's stop: the score at 80% of the best crossing the artery. The first y pass only
                 // brings the plane onto the axis (the lumen's widest), the z pass aligns it.
-                if (!fresh || std::abs(placedAt(image_->frameS) - peakAt_) > arrival) {
+                if (!fresh || std::abs(placedAt(image_->frameS) - stopAt) > arrival) {
                     break;
                 }
                 ++framesAtPeak_;
