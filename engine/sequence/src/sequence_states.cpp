@@ -39,10 +39,9 @@ constexpr double kScoreWindowMm = 0.15;          // y, last pass: the score is a
 constexpr double kArrivedAlongMm = 0.05;         // y: the setpoint is at the peak this close to it
 constexpr double kArrivedAboutRad = 0.1 * kDeg;  // z: likewise
 constexpr double kNearSkinMm = 4.0;  // surface path: the last part of each step down is at approach speed
-constexpr int kPeakFrames = 20;
-constexpr double kSettleAtPeakS =
-    1.0;  // y, z: the setpoint this long short of the commanded peak stops there       // y, last pass:
-          // frames at the peak (a heartbeat) that may show the 80%
+constexpr int kPeakFrames = 20;      // y, last pass: frames at the peak (a heartbeat) that may show the 80%
+// y, z: the setpoint held this long short of the commanded peak (by the limiter) stops where it is
+constexpr double kSettleAtPeakS = 1.0;
 constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
 constexpr double kMaxCrossMm = 15.0;  // or after this far across it
 constexpr int kMaxRecentres = 2;
