@@ -994,6 +994,35 @@ private slots:
                  qPrintable(QString::number(yawOf(s.setpoint) / kDegree)));
     }
 
+    void aStopWhereTheVesselDoesNotShowIsScannedAgain() {
+        // The artery shows while the probe moves across it, and not where it stops (a breath or the skin's
+        // drag takes it out of the plane there): the last pass scans again, and the search goes on, rather
+        // than waiting at the stop for a frame of the vessel until the state's timeout.
+        SequenceParams p;
+        p.maxIntimaAttempts = 1;
+        p.stateTimeoutS = 60.0;
+        Script s(p);
+        s.reachIntimaSearch();
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        const Eigen::Isometry3d entry = s.setpoint;
+        Eigen::Matrix4d previous = s.setpoint.matrix();
+        const double fromS = s.t;
+        for (int k = 0;
+             k < static_cast<int>(p.stateTimeoutS / kCycleS) && s.seq.state() == State::IntimaSearch; ++k) {
+            const bool moving = !s.setpoint.matrix().isApprox(previous, 1e-12);
+            previous = s.setpoint.matrix();
+            std::optional<ImageFeedback> f;
+            if (k % 10 == 0) {
+                const double u = s.acrossFromMm(entry);
+                f = moving ? s.arteryFrame(u, std::exp(-0.5 * (u / 0.25) * (u / 0.25))) : s.image(true);
+            }
+            (void)s.cycle(f);
+        }
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        QVERIFY2(s.t - fromS < 0.75 * p.stateTimeoutS, qPrintable(QString::number(s.t - fromS)));
+        QVERIFY2(std::string(s.seq.lastReason()).find("timed out") == std::string::npos, s.seq.lastReason());
+    }
+
     void startIsRefusedWhileTheRobotIsNotReady() {
         Script s;
         s.seq.start(s.t);

@@ -40,6 +40,7 @@ constexpr double kArrivedAlongMm = 0.05;         // y: the setpoint is at the pe
 constexpr double kArrivedAboutRad = 0.1 * kDeg;  // z: likewise
 constexpr double kNearSkinMm = 4.0;  // surface path: the last part of each step down is at approach speed
 constexpr int kPeakFrames = 20;      // y, last pass: frames at the peak (a heartbeat) that may show the 80%
+constexpr int kMissedAtPeakFrames = 2 * kPeakFrames;  // y, last pass: or frames there without the vessel
 // y, z: the setpoint held this long short of the commanded peak (by the limiter) stops where it is
 constexpr double kSettleAtPeakS = 1.0;
 constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
@@ -94,8 +95,9 @@ void ProbeSequence::setPhase(Phase phase) {
     phase_ = phase;
     recentCount_ = 0;
     framesAtPeak_ = -1;
+    missedAtPeak_ = 0;
     commandAtPeakS_.reset();
-    heldShortAt_.reset();
+    heldShort_ = false;
     phaseS_ = lastS_;
     anchor_ = cmd_;
     travelMm_ = 0.0;
@@ -713,7 +715,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             if (!commandAtPeakS_) {
                 commandAtPeakS_ = in.tS;
             }
-            if (!heldShortAt_ && std::abs(placedNow - peakAt_) > arrival) {
+            if (!heldShort_ && std::abs(placedNow - peakAt_) > arrival) {
                 if (in.tS - *commandAtPeakS_ < kSettleAtPeakS) {
                     break;
                 }
@@ -721,16 +723,15 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 // orientation cone (the surface path's turns and a search angle of 10-20 degrees use most of
                 // it) or the workspace, and the setpoint stays on its edge. The stop is where it holds.
                 // Waiting for the command instead stalled here until the state's timeout (hard0066: 27 s,
-                // 0.15 degrees short of the z pass's peak).
-                heldShortAt_ = placedNow;
+                // 0.15 degrees short of the z pass's peak). Held short, the setpoint may still creep along
+                // the limit or move with the breath's follow (hard0097: 0.1 mm either way over a breath,
+                // against an arrival of 0.05 mm): the stop is wherever it stands from then on, and every
+                // frame there counts.
+                heldShort_ = true;
                 kLog.log(
                     log::Level::Debug,
                     "intima search: the limiter holds the probe %.2f %s short of the peak: stopping there",
                     y ? placedNow - peakAt_ : (placedNow - peakAt_) / kDeg, y ? "mm" : "deg");
-            }
-            const double stopAt = heldShortAt_.value_or(peakAt_);
-            if (std::abs(placedNow - stopAt) > arrival) {
-                break;
             }
             const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
             if (framesAtPeak_ < 0) {  // arrived: the score is now taken from the frames here alone
@@ -741,14 +742,20 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             if (finalPass) {
                 // The paper's stop: the score at 80% of the best crossing the artery. The first y pass only
                 // brings the plane onto the axis (the lumen's widest), the z pass aligns it.
-                if (!fresh || std::abs(placedAt(image_->frameS) - stopAt) > arrival) {
+                if (!image_ || image_->frameS < phaseS_ ||
+                    (!heldShort_ && std::abs(placedAt(image_->frameS) - peakAt_) > arrival)) {
                     break;
                 }
-                ++framesAtPeak_;
+                // A frame here without the vessel counts against the stop too: where none shows (a breath or
+                // the skin's drag took it out of the plane, the analysis lost it), waiting for one stalled
+                // the last pass until the state's timeout (hard0097: 19 s at a peak whose frames showed
+                // none).
+                missedAtPeak_ += fresh ? 0 : 1;
+                framesAtPeak_ += fresh ? 1 : 0;
                 const bool scoreOk =
-                    score >= static_cast<int>(std::ceil(params_.intimaStopFraction * sweepMax_));
+                    fresh && score >= static_cast<int>(std::ceil(params_.intimaStopFraction * sweepMax_));
                 if (!scoreOk) {
-                    if (framesAtPeak_ < kPeakFrames) {
+                    if (framesAtPeak_ < kPeakFrames && missedAtPeak_ < kMissedAtPeakFrames) {
                         break;
                     }
                     // Not there after a few frames: scan again.

@@ -247,8 +247,9 @@ private:
     std::size_t placedWrites_ = 0;
     [[nodiscard]] double placedAt(double tS) const;  ///< interpolated; clamped to the ring's span
     int framesAtPeak_ = 0;                           ///< final approach: frames taken at the peak
+    int missedAtPeak_ = 0;                           ///< final approach: frames there without the vessel
     std::optional<double> commandAtPeakS_;           ///< final approach: when the command reached the peak
-    std::optional<double> heldShortAt_;  ///< final approach: where the limiter holds the setpoint short of it
+    bool heldShort_ = false;  ///< final approach: the limiter holds the setpoint short of the peak
     int recentred_ = 0;
     int realigned_ = 0;  ///< z passes run again in this intima search, where the last pass saw no intima
     bool partialSeen_ = false;
