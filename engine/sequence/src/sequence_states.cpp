@@ -582,8 +582,9 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     };
     // The intima score of a frame is the median of the phase's last three, against speckle.
     int score = 0;
-    int lineScore = 0;  // the same for the double line alone
-    const bool fresh = image_ && image_->frameS >= phaseS_ && image_->vessel;
+    int lineScore = 0;                                           // the same for the double line alone
+    const bool frameHere = image_ && image_->frameS >= phaseS_;  // taken in this phase
+    const bool fresh = frameHere && image_->vessel;
     if (fresh) {
         recentLine_[recentCount_ % recent_.size()] = image_->doubleLineScore;
         recent_[recentCount_++ % recent_.size()] = image_->intimaScore;
@@ -742,8 +743,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             if (finalPass) {
                 // The paper's stop: the score at 80% of the best crossing the artery. The first y pass only
                 // brings the plane onto the axis (the lumen's widest), the z pass aligns it.
-                if (!image_ || image_->frameS < phaseS_ ||
-                    (!heldShort_ && std::abs(placedAt(image_->frameS) - peakAt_) > arrival)) {
+                if (!frameHere || (!heldShort_ && std::abs(placedAt(image_->frameS) - peakAt_) > arrival)) {
                     break;
                 }
                 // A frame here without the vessel counts against the stop too: where none shows (a breath or
