@@ -130,12 +130,13 @@ struct Script {
         if (seq.state() != State::IjvTest) {
             return seq.state();
         }
-        const double entryZ = setpoint.translation().z();  // the beam is base -z: pressed is lower
+        const Eigen::Isometry3d entry = setpoint;
         for (int k = 0; k < static_cast<int>(20.0 / kCycleS) && seq.state() == State::IjvTest; ++k) {
             std::optional<ImageFeedback> f;
             if (k % 10 == 0) {
                 f = vesselFrame(depthMm);
-                if (vein && setpoint.translation().z() < entryZ - 3.0) {
+                // Pressed: along the beam (probe +z), which the path's turns tilt away from the base's -z.
+                if (vein && (entry.inverse() * setpoint).translation().z() > 3.0) {
                     f->diameterMm = 2.0;
                     f->followedDiameterMm = 2.0;
                 }
@@ -307,20 +308,26 @@ private slots:
     void lumenProfileAlignment_data() {
         QTest::addColumn<double>("alignedDeg");
         QTest::addColumn<double>("expectedDeg");  // what the fit gives, looking within 12 degrees
-        QTest::newRow("inside the turn") << 2.5 << 2.5;
-        QTest::newRow("at its centre") << 0.0 << 0.0;
-        QTest::newRow("beyond its range") << -9.0 << -9.0;
+        QTest::addColumn<double>("offset");       // the aligned chord's own curvature
+        QTest::newRow("inside the turn") << 2.5 << 2.5 << 0.0;
+        QTest::newRow("at its centre") << 0.0 << 0.0 << 0.0;
+        QTest::newRow("beyond its range") << -9.0 << -9.0 << 0.0;
         // Beyond the window (hard0020's artery, 14 degrees off): its edge on the artery's side, so that the
         // next turn goes that way (a cap on the squared residuals made every far p0 tie, and the first, 12
         // degrees the wrong way, won).
-        QTest::newRow("beyond the window") << 16.0 << 12.0;
-        QTest::newRow("beyond the window, the other way") << -16.0 << -12.0;
+        QTest::newRow("beyond the window") << 16.0 << 12.0 << 0.0;
+        QTest::newRow("beyond the window, the other way") << -16.0 << -12.0 << 0.0;
+        // An aligned chord that is not flat (hard0041: -0.05, a 7-degree turn's worth): the fit without an
+        // offset put the alignment 7 degrees either side of it, and the turns swung between the two.
+        QTest::newRow("a bent chord, inside the turn") << 2.5 << 2.5 << -0.04;
+        QTest::newRow("a bent chord, beyond its range") << -9.0 << -9.0 << 0.03;
     }
     void lumenProfileAlignment() {
         // The chord curvature of a tube seen at an angle, as measured (flattened by 0.75), with noise and a
         // leaked contour every tenth frame; a turn of +-6 degrees.
         QFETCH(double, alignedDeg);
         QFETCH(double, expectedDeg);
+        QFETCH(double, offset);
         constexpr double kDeg = 3.14159265358979323846 / 180.0;
         LumenProfile profile;
         std::uint64_t state = 7;
@@ -329,7 +336,7 @@ private slots:
             state = state * 6364136223846793005ULL + 1442695040888963407ULL;
             const double u = static_cast<double>(state >> 11U) / 9007199254740992.0 - 0.5;
             const double t = (a - alignedDeg) * kDeg;
-            const double c = i % 10 == 3 ? 0.18 : -4.0 * 0.75 * std::sin(t) * std::sin(t) + 0.01 * u;
+            const double c = i % 10 == 3 ? 0.18 : offset - 4.0 * 0.75 * std::sin(t) * std::sin(t) + 0.01 * u;
             profile.add({.pos = a * kDeg, .diameterMm = 6.0, .depthMm = 14.0, .chordCurvature = c});
         }
         const auto aligned = profile.alignment(0.0, 12.0 * kDeg);
@@ -790,6 +797,55 @@ private slots:
                  qPrintable(QString::number(*s.seq.followDepthMm())));
     }
 
+    // Far from aligned (the chord's curvature across the vessel says 8 degrees), the intima search turns
+    // first: a y pass would find no widest, the lumen showing at every offset along part of the image.
+    // Aligned, it scans across first, as the paper does.
+    void aMisalignedArteryIsTurnedToFirst_data() {
+        QTest::addColumn<double>("curvature");  // of the chord along the image, on every frame of the vessel
+        QTest::addColumn<bool>("turnsFirst");
+        const double s8 = std::sin(8.0 * kDegree);
+        QTest::newRow("aligned") << 0.0 << false;
+        QTest::newRow("8 degrees off") << -4.0 * 0.75 * s8 * s8 << true;
+    }
+    void aMisalignedArteryIsTurnedToFirst() {
+        QFETCH(double, curvature);
+        QFETCH(bool, turnsFirst);
+        Script s;
+        s.reachCcaSearch();
+        const auto frameHere = [&] {
+            ImageFeedback f = s.vesselFrame();
+            f.chordCurvature = curvature;
+            return f;
+        };
+        s.runUntil(State::IntimaSearch, 120.0, frameHere);
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        const Eigen::Isometry3d entry = s.setpoint;
+        bool turned = false;
+        bool moved = false;
+        for (int k = 0; k < static_cast<int>(10.0 / kCycleS) && !turned && !moved; ++k) {
+            (void)s.cycle(k % 10 == 0 ? std::optional<ImageFeedback>(frameHere()) : std::nullopt);
+            turned = std::abs(turnAboutBeam(entry, s.setpoint)) > 1.0 * kDegree;
+            moved = std::abs(s.acrossFromMm(entry)) > 0.5;
+        }
+        QCOMPARE(turned, turnsFirst);
+        QCOMPARE(moved, !turnsFirst);
+    }
+
+    // The artery leaves the image in the intima search (a head turn carries it off) and a vein above it
+    // shows instead: after the scan, the search along the path takes over, rather than the scan's retries
+    // on the vein or on nothing.
+    void anArteryThatLeftTheImageIsSearchedAlongThePath() {
+        Script s;
+        s.reachIntimaSearch();
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        const double fromS = s.t;
+        s.runUntil(State::CcaSearch, 30.0, [&] { return s.vesselFrame(7.0, false); });
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        QVERIFY2(std::string(s.seq.lastReason()).find("the artery left the image") != std::string::npos,
+                 s.seq.lastReason());
+        QVERIFY2(s.t - fromS < 8.0, qPrintable(QString::number(s.t - fromS)));
+    }
+
     // An IJV over the CCA: once the vein is rejected, the search crossing the artery under it sees the vein
     // on every other frame, and may begin on a few frames of a spurious wide band. The crossing places the
     // artery all the same, and the IJV test follows the artery, not the vein the newest frame shows.
@@ -827,13 +883,13 @@ private slots:
 
     // The cap on IJV attempts (the paper's robot got trapped pressing veins) counts per search: veins
     // rejected before a hold do not count against the search that follows a lost hold. Three in one search
-    // retract.
+    // end that angle's search: the next angle crosses the neck elsewhere (the search angles cap the whole).
     void theIjvCapCountsPerSearch_data() {
         QTest::addColumn<int>("veinsBefore");  // rejected before the artery is found and held
         QTest::addColumn<int>("veinsAfter");   // rejected after the hold is lost (-1: not held)
         QTest::addColumn<State>("expected");
         const int cap = SequenceParams{}.maxIjvAttempts;
-        QTest::newRow("the cap in one search") << cap << -1 << State::Faulted;
+        QTest::newRow("the cap in one search") << cap << -1 << State::CcaSearch;
         QTest::newRow("under the cap before and after a lost hold") << cap - 1 << cap - 1 << State::Holding;
     }
     void theIjvCapCountsPerSearch() {
@@ -845,8 +901,13 @@ private slots:
         QCOMPARE(s.seq.state(), State::CcaSearch);
         double depthMm = 6.0;  // each vein at its own depth: a rejected one stays excluded where it was
         for (int i = 0; i < veinsBefore; ++i) {
-            const State after = s.pressVesselAt(depthMm += 7.0, true);
-            QCOMPARE(after, i + 1 < SequenceParams{}.maxIjvAttempts ? State::CcaSearch : State::Faulted);
+            QCOMPARE(s.pressVesselAt(depthMm += 7.0, true), State::CcaSearch);
+            const bool capped = i + 1 == SequenceParams{}.maxIjvAttempts;
+            const std::string why = s.seq.lastReason();
+            // The search goes on: at the next angle, or this one again with the deeper image first.
+            QVERIFY2(!capped || why.find("compressible vessels (IJV) and no CCA; scanning the path") !=
+                                    std::string::npos,
+                     why.c_str());
         }
         if (veinsAfter >= 0) {
             const double ccaMm = 40.0;
@@ -868,15 +929,22 @@ private slots:
     // The last pass across the artery stops where a clear intima score peaks near the lumen's widest: the
     // widest is blunt, and a vein beside the artery skews it, so the intima can lie a millimetre from it. A
     // score peak further off is another vessel's wall, or speckle, and the widest stands.
+    // A distinct double line (the intima-media pair, specular on the axis alone) places the axis anywhere
+    // across the artery: the widest can lie further from it than the window (hard0023: 1.8 mm).
     void theLastPassStopsOnTheIntimaNearTheWidest_data() {
         QTest::addColumn<double>("scorePeakMm");  // from the lumen's widest, along the scan
+        QTest::addColumn<double>("lineScore");    // the double line's score at the score's peak
         QTest::addColumn<double>("stopMm");       // where the hold should be, from the widest
-        QTest::newRow("the intima at the widest") << 0.0 << 0.0;
-        QTest::newRow("the intima 1 mm beside it") << 1.0 << 1.0;
-        QTest::newRow("a bright echo 2.5 mm beside it") << 2.5 << 0.0;
+        QTest::newRow("the intima at the widest") << 0.0 << 0.0 << 0.0;
+        QTest::newRow("the intima 1 mm beside it") << 1.0 << 0.0 << 1.0;
+        QTest::newRow("a bright echo 2.5 mm beside it") << 2.5 << 0.0 << 0.0;
+        QTest::newRow("a distinct double line 2 mm beside it") << 2.0 << 300.0 << 2.0;
+        // Too faint against the score (under a quarter of it) to stand for the intima.
+        QTest::newRow("a faint double line 2.5 mm beside it") << 2.5 << 60.0 << 0.0;
     }
     void theLastPassStopsOnTheIntimaNearTheWidest() {
         QFETCH(double, scorePeakMm);
+        QFETCH(double, lineScore);
         QFETCH(double, stopMm);
         Script s;
         s.reachIntimaSearch();
@@ -887,7 +955,10 @@ private slots:
         const auto frameHere = [&] {
             const double u = offsetMm();
             const double fromPeak = (u - scorePeakMm) / 0.25;
-            return s.arteryFrame(u, std::exp(-0.5 * fromPeak * fromPeak));
+            const double peak = std::exp(-0.5 * fromPeak * fromPeak);
+            ImageFeedback f = s.arteryFrame(u, peak);
+            f.doubleLineScore = static_cast<int>(lineScore * peak);
+            return f;
         };
         s.runUntil(State::Holding, 120.0, frameHere);
         QCOMPARE(s.seq.state(), State::Holding);

@@ -168,20 +168,31 @@ std::optional<double> LumenProfile::alignment(double anchor, double within) cons
     if (measured < kMinMeasured) {
         return std::nullopt;
     }
-    // The p0 whose c = -4 k (p - p0)^2 fits best, with k fixed: fitting k as well lets a flat profile (near
-    // alignment, where the specular intima bends the chord) put p0 anywhere, where a fixed k puts it at the
-    // flat part. Large residuals count linearly (kMaxResidual), so a frame whose contour leaked weighs little
-    // while a p0 the wrong way still costs more than one towards the frames' fit.
+    // The p0 whose c = c0 - 4 k (p - p0)^2 fits best, with k fixed: fitting k as well lets a flat profile
+    // (near alignment, where the specular intima bends the chord) put p0 anywhere, where a fixed k puts it
+    // at the flat part. The offset c0 is the median residual: the aligned chord is not always flat (hard0041:
+    // -0.05 at alignment, a 7-degree turn's worth, and the turns then swung 7 degrees either way of it).
+    // Large residuals count linearly (kMaxResidual), so a frame whose contour leaked weighs little while a
+    // p0 the wrong way still costs more than one towards the frames' fit.
     double bestResidual = std::numeric_limits<double>::infinity();
     std::optional<double> best;
+    std::array<double, kCapacity> e{};
+    std::array<double, kCapacity> sorted{};
     for (double p0 = -within; p0 <= within; p0 += kStepRad) {
-        double residual = 0.0;
+        std::size_t n = 0;
         for (std::size_t i = lo; i <= hi; ++i) {
             if (const auto& c = samples_[i].chordCurvature) {
-                const double e = *c + 4.0 * kCurvatureGain * (samples_[i].pos - p0) * (samples_[i].pos - p0);
-                const double a = std::abs(e);
-                residual += a <= kMaxResidual ? a * a : kMaxResidual * (2.0 * a - kMaxResidual);
+                e[n++] = *c + 4.0 * kCurvatureGain * (samples_[i].pos - p0) * (samples_[i].pos - p0);
             }
+        }
+        std::copy_n(e.begin(), n, sorted.begin());
+        const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(n / 2);
+        std::nth_element(sorted.begin(), mid, sorted.begin() + static_cast<std::ptrdiff_t>(n));
+        const double c0 = *mid;
+        double residual = 0.0;
+        for (std::size_t i = 0; i < n; ++i) {
+            const double a = std::abs(e[i] - c0);
+            residual += a <= kMaxResidual ? a * a : kMaxResidual * (2.0 * a - kMaxResidual);
         }
         if (residual < bestResidual) {
             bestResidual = residual;

@@ -2,7 +2,9 @@
 // operator commands, timeouts) is in probe_sequence.cpp.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 
 #include "pose_steps.hpp"
 #include "sonopilot/core/log.hpp"
@@ -35,7 +37,13 @@ constexpr double kScoreNearMm = 0.75;     // y: the best score is taken this clo
 // it: with 0.75 mm, holds on the hard cohort stopped at the widest 0.8-1.2 mm off the axis while a clear
 // score peak lay on it (hard 60: 28 -> 31 held with 1.25 mm, 30 with 1 and 2 mm; the default 100 unchanged).
 constexpr double kLastPassScoreNearMm = 1.25;
-constexpr double kScoreWindowMm = 0.15;          // y, last pass: the score is averaged this far either side
+constexpr double kScoreWindowMm = 0.15;  // y, last pass: the score is averaged this far either side
+// y, last pass: a double-line peak this far above its median over the artery, and at least this share of
+// the intima score's peak, is the specular intima-media pair, which shows only on the axis. Over the last
+// passes before the first holds of the hard 120 (the test's draw), 56 were this distinct, 53 of them within
+// 0.5 mm of the axis; at twice the median, 65 and 57; at a tenth of the score, 93 and 67.
+constexpr double kDistinctLineRatio = 3.0;
+constexpr double kDistinctLineShare = 0.25;
 constexpr double kArrivedAlongMm = 0.05;         // y: the setpoint is at the peak this close to it
 constexpr double kArrivedAboutRad = 0.1 * kDeg;  // z: likewise
 constexpr double kNearSkinMm = 4.0;  // surface path: the last part of each step down is at approach speed
@@ -46,6 +54,7 @@ constexpr double kSettleAtPeakS = 1.0;
 constexpr int kCrossLostFrames = 3;   // CCA search: the found vessel is crossed when gone this many frames
 constexpr double kMaxCrossMm = 15.0;  // or after this far across it
 constexpr int kMaxRecentres = 2;
+constexpr int kMinFollowedFrames = 5;  // intima search: a scan that shows the artery on fewer has lost it
 // y, last pass: where it shows no clear intima, the z pass and this one run once more (our addition: the
 // paper has one of each). On the hard cohort the z pass often ended 2-3 degrees off under breathing, and the
 // last pass then stopped on the lumen's widest alone, a millimetre and more off the axis (hard 60: 31 -> 34
@@ -54,6 +63,9 @@ constexpr int kMaxRealigns = 1;
 constexpr std::size_t kMinHeldCurvatures = 5;  // hold: frames of chord curvature that judge the alignment
 // hold: aligned while the curvature's median stays above -4 k sin^2(3 deg) (k, see LumenProfile)
 constexpr double kAlignedCurvature = 4.0 * 0.75 * 0.0523 * 0.0523;
+// intima search: misaligned where it is below -4 k sin^2(6 deg); the aligned chord's own curvature is mostly
+// within 0.005 of zero on the hard cohort (a 2-degree turn's worth)
+constexpr double kMisalignedCurvature = 4.0 * 0.75 * 0.1045 * 0.1045;
 constexpr double kMinScoreRise = 0.1;  // hold: the peak must stand this far above the floor to use it
 // hold: the lumen's median diameter over a heartbeat below this fraction of the hold's first: the plane has
 // left the axis (to 85% about 0.53 radii off it: 2.4 mm for a 9 mm lumen, 1.9 mm for a 7 mm one)
@@ -303,6 +315,7 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
             // The first clear frame is usually near the vessel's edge, where a collapsing vein's chord
             // changes least under the press. (Our addition: the paper presses where the section appeared.)
             profile_.clear();
+            heldCurvatureWrites_ = 0;  // this vessel's frames alone judge the alignment
             crossFromS_ = pathS_;
             lostFrames_ = 0;
             setPhase(Phase::Across);
@@ -486,7 +499,18 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                             .depthMm = followDepthMm_.value_or(crossDepthMm_)};
                     }
                     if (ijvSinceCca_ >= params_.maxIjvAttempts) {
-                        retractFor(in.tS, "%d compressible vessels (IJV) and no CCA", ijvSinceCca_);
+                        // The cap (the paper's robot got trapped pressing veins) ends this angle's search,
+                        // not the sequence: the next angle crosses the neck elsewhere, and the veins found
+                        // stay excluded where they were. Retracting here gave up on subjects whose search
+                        // met a vein and shallow dark bands before the artery (hard0046: three, at 5-6 mm,
+                        // over an artery 15 mm deep). The angles cap the whole search. (Ours.)
+                        std::array<char, 64> why{};
+                        std::snprintf(why.data(), why.size(), "%d compressible vessels (IJV) and no CCA",
+                                      ijvSinceCca_);
+                        ijvSinceCca_ = 0;
+                        avoidDepthMm_ = followDepthMm_.value_or(crossDepthMm_);
+                        followDepthMm_.reset();
+                        beginCcaSearch(in.tS, true, why.data());
                         return;
                     }
                     ++scanEpoch_;
@@ -518,10 +542,18 @@ void ProbeSequence::beginIntimaSearch(double tS, const char* why) {
     // is run again. (Our shortcut; the paper reruns its whole step 6.)
     const bool fromHold = state_ == State::Holding;
     const std::size_t held = std::min(heldCurvatureWrites_, heldCurvature_.size());
-    const bool aligned =
-        fromHold && held >= kMinHeldCurvatures && median(heldCurvature_, held) > -kAlignedCurvature;
+    const std::optional<double> curvature =
+        held >= kMinHeldCurvatures ? std::optional<double>(median(heldCurvature_, held)) : std::nullopt;
+    const bool aligned = fromHold && curvature && *curvature > -kAlignedCurvature;
+    // Far from aligned (the chord's curvature over the frames across the artery, or held): the lumen shows
+    // at every offset along part of the image, so a y pass finds no widest (hard0049, 10 degrees off: three
+    // y passes put the axis at -2.2, +2.2 and -1.7 mm). The z pass first, then the last y pass. (Ours.)
+    const bool misaligned = !aligned && curvature && *curvature < -kMisalignedCurvature;
     if (aligned) {
         intimaPass_ = kIntimaPasses - 1;
+    } else if (misaligned) {
+        intimaPass_ = 1;
+        axis_ = Axis::Z;
     }
     heldCurvatureWrites_ = 0;
     centre_ = cmd_;
@@ -561,6 +593,16 @@ double ProbeSequence::placedAt(double tS) const {
         }
     }
     return entry(n - 1).second;
+}
+
+std::optional<LumenProfile::ScorePeak> ProbeSequence::distinctLine(double range) const {
+    const auto line = profile_.scorePeak(0.0, kScoreWindowMm, 0.0, range, &LumenProfile::Sample::lineScore);
+    const auto score = profile_.scorePeak(0.0, kScoreWindowMm, 0.0, range);
+    if (!line || !score || line->mean <= 0.0 || line->mean < kDistinctLineRatio * line->typical ||
+        line->mean < kDistinctLineShare * score->mean) {
+        return std::nullopt;
+    }
+    return LumenProfile::ScorePeak{.pos = line->pos, .mean = line->mean, .typical = score->typical};
 }
 
 void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
@@ -605,6 +647,8 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 sweepPos_ <= -range) {
                 sweepMax_ = 0;
                 profile_.clear();
+                followedSeen_ = 0;
+                followedAtSum_ = 0.0;
                 setPhase(Phase::Sweep);
             }
             break;
@@ -612,7 +656,12 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
             if (image_ && image_->frameS >= phaseS_) {
-                profile_.add(sampleAt(placedAt(image_->frameS), *image_, score, lineScore));
+                const double at = placedAt(image_->frameS);
+                profile_.add(sampleAt(at, *image_, score, lineScore));
+                if (isFollowed(*image_)) {
+                    ++followedSeen_;
+                    followedAtSum_ += at;
+                }
             }
             if (sweepPos_ < range) {
                 break;
@@ -631,7 +680,24 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             kLog.log(log::Level::Debug, "intima search pass %d (%s) at %.2f s: %zu samples, peak %s%.2f %s",
                      intimaPass_ + 1, y ? "y" : "z", in.tS, profile_.size(), peak ? "" : "none ",
                      peak ? (y ? *peak : *peak / kDeg) : 0.0, y ? "mm" : "deg");
-            if (!peak) {
+            if (followedSeen_ < kMinFollowedFrames) {
+                // The followed artery on too few frames across the whole scan to place it: it left the image
+                // (a head turn carried it off), and scanning here again finds nothing, or another vessel
+                // (hard0049: four z passes, 14 s, with only a vein above it in view). Back to the search
+                // along the path, either way, as from a lost hold. (Ours.)
+                beginCcaSearch(in.tS, false, "the artery left the image");
+                scanBack_ = true;
+                return;
+            }
+            if (!peak && recentred_ < kMaxRecentres) {
+                // The artery seen, but too little of it to place the peak: it showed towards one end of the
+                // scan (a turn that went the wrong way, hard0051: four z passes in a row about -4.8 deg
+                // found none). Scanned again about where it showed, not again over the same range. (Ours.)
+                ++recentred_;
+                centre_ = poseAt(followedAtSum_ / followedSeen_);
+                sweepPos_ = 0.0;
+                setPhase(Phase::ToStart);
+            } else if (!peak) {
                 if (++intimaAttempts_ > params_.maxIntimaAttempts) {
                     beginCcaSearch(in.tS, false);
                     return;
@@ -650,11 +716,19 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 // intima shows only within a fraction of a millimetre of the axis, which the chord, blunt at
                 // its top, cannot place as closely.
                 peakAt_ = *peak;
+                stopOn_ = "the lumen's widest";
                 const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
                 const auto best = y && finalPass
                                       ? profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kLastPassScoreNearMm)
                                       : std::nullopt;
-                if (best) {
+                if (const auto distinct = y && finalPass ? distinctLine(range) : std::nullopt) {
+                    // A distinct double line anywhere across the artery places the axis itself, even where
+                    // the widest lies beyond the window (the dip on the axis and a vein beside it skew the
+                    // blunt chord: hard0023 held 1.0 mm off with the double line 1.8 mm from its widest).
+                    peakAt_ = distinct->pos;
+                    scoreFloor_ = distinct->typical;
+                    stopOn_ = "a distinct double line";
+                } else if (best) {
                     // Only a clear peak: where the intima does not show (an artery pitched across the
                     // image, say) the best score near the widest is speckle, anywhere within the window.
                     if (best->mean >= kClearScoreRatio * best->typical) {
@@ -668,6 +742,8 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                         const bool clearLine =
                             line && line->mean > 0.0 && line->mean >= kClearScoreRatio * line->typical;
                         peakAt_ = clearLine ? line->pos : best->pos;
+                        stopOn_ = clearLine ? "the double line near the lumen's widest"
+                                            : "the intima score's peak near the lumen's widest";
                     } else if (realigned_ < kMaxRealigns) {
                         // No intima across the artery: the array is not aligned with it (the z pass was
                         // misled by breathing, or the neck moved since). Onto the widest, and the z pass
@@ -786,8 +862,8 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 if (!firstHoldS_) {
                     firstHoldS_ = in.tS;
                 }
-                enter(State::Holding, in.tS, "intima score %d, %.0f%% of the best %d, on the lumen's widest",
-                      score, 100.0 * score / std::max(1, bestScore_), bestScore_);
+                enter(State::Holding, in.tS, "intima score %d, %.0f%% of the best %d, on %s", score,
+                      100.0 * score / std::max(1, bestScore_), bestScore_, stopOn_);
             }
             break;
         }

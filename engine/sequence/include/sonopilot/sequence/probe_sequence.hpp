@@ -238,6 +238,9 @@ private:
     double sweepPos_ = 0.0;  ///< mm (Y) or rad (Z) from the centre
     int sweepMax_ = 0;
     int intimaAttempts_ = 0;
+    int followedSeen_ = 0;                       ///< frames of this scan that show the followed artery
+    double followedAtSum_ = 0.0;                 ///< the sum of their positions along the scan
+    const char* stopOn_ = "the lumen's widest";  ///< what placed the last pass's stop (for the log)
     int intimaPass_ = 0;
     LumenProfile profile_;
     double peakAt_ = 0.0;  ///< where the lumen was widest in the last sweep
@@ -246,9 +249,13 @@ private:
     std::array<std::pair<double, double>, 32> placed_{};  ///< (tS, position), a ring
     std::size_t placedWrites_ = 0;
     [[nodiscard]] double placedAt(double tS) const;  ///< interpolated; clamped to the ring's span
-    int framesAtPeak_ = 0;                           ///< final approach: frames taken at the peak
-    int missedAtPeak_ = 0;                           ///< final approach: frames there without the vessel
-    std::optional<double> commandAtPeakS_;           ///< final approach: when the command reached the peak
+    /// The last y pass's distinct double-line peak over the artery within `range` of the scan's centre: its
+    /// position, its mean, and the intima score's median over the artery (typical); empty where none stands
+    /// out.
+    [[nodiscard]] std::optional<LumenProfile::ScorePeak> distinctLine(double range) const;
+    int framesAtPeak_ = 0;                  ///< final approach: frames taken at the peak
+    int missedAtPeak_ = 0;                  ///< final approach: frames there without the vessel
+    std::optional<double> commandAtPeakS_;  ///< final approach: when the command reached the peak
     bool heldShort_ = false;  ///< final approach: the limiter holds the setpoint short of the peak
     int recentred_ = 0;
     int realigned_ = 0;  ///< z passes run again in this intima search, where the last pass saw no intima
