@@ -831,6 +831,29 @@ private slots:
         QCOMPARE(moved, !turnsFirst);
     }
 
+    // The artery shows towards one end of the scan only, and on every other frame there (a turn that went
+    // the wrong way, a contour that breaks up): too little of one run of it to place its peak. The scan runs
+    // again about where it showed, not over the same range.
+    void anArteryNotPlacedIsScannedAgainWhereItShowed() {
+        Script s;
+        s.reachIntimaSearch();
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        const Eigen::Isometry3d entry = s.setpoint;
+        const double rangeMm = SequenceParams{}.intimaRangeMm;
+        int frames = 0;
+        double furthestMm = 0.0;
+        for (int k = 0; k < static_cast<int>(20.0 / kCycleS) && s.seq.state() == State::IntimaSearch; ++k) {
+            std::optional<ImageFeedback> f;
+            if (k % 10 == 0) {
+                const bool there = s.acrossFromMm(entry) > 0.5 * rangeMm && frames++ % 2 == 0;
+                f = there ? s.vesselFrame() : s.image(true);
+            }
+            (void)s.cycle(f);
+            furthestMm = std::max(furthestMm, s.acrossFromMm(entry));
+        }
+        QVERIFY2(furthestMm > 1.5 * rangeMm, qPrintable(QString::number(furthestMm)));
+    }
+
     // The artery leaves the image in the intima search (a head turn carries it off) and a vein above it
     // shows instead: after the scan, the search along the path takes over, rather than the scan's retries
     // on the vein or on nothing.
