@@ -177,7 +177,6 @@ std::optional<double> LumenProfile::alignment(double anchor, double within) cons
     double bestResidual = std::numeric_limits<double>::infinity();
     std::optional<double> best;
     std::array<double, kCapacity> e{};
-    std::array<double, kCapacity> sorted{};
     for (double p0 = -within; p0 <= within; p0 += kStepRad) {
         std::size_t n = 0;
         for (std::size_t i = lo; i <= hi; ++i) {
@@ -185,9 +184,9 @@ std::optional<double> LumenProfile::alignment(double anchor, double within) cons
                 e[n++] = *c + 4.0 * kCurvatureGain * (samples_[i].pos - p0) * (samples_[i].pos - p0);
             }
         }
-        std::copy_n(e.begin(), n, sorted.begin());
-        const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(n / 2);
-        std::nth_element(sorted.begin(), mid, sorted.begin() + static_cast<std::ptrdiff_t>(n));
+        // The residuals' sum below does not depend on their order: the median is taken in place.
+        const auto mid = e.begin() + static_cast<std::ptrdiff_t>(n / 2);
+        std::nth_element(e.begin(), mid, e.begin() + static_cast<std::ptrdiff_t>(n));
         const double c0 = *mid;
         double residual = 0.0;
         for (std::size_t i = 0; i < n; ++i) {

@@ -41,7 +41,7 @@ constexpr double kScoreWindowMm = 0.15;  // y, last pass: the score is averaged 
 // y, last pass: a double-line peak this far above its median over the artery, and at least this share of
 // the intima score's peak, is the specular intima-media pair, which shows only on the axis. Over the last
 // passes before the first holds of the hard 120 (the test's draw), 56 were this distinct, 53 of them within
-// 0.5 mm of the axis; at twice the median, 65 and 57; at a tenth of the score, 93 and 67.
+// 0.5 mm of the axis; at twice the median, 65 and 57; at a tenth of the score, 77 and 61.
 constexpr double kDistinctLineRatio = 3.0;
 constexpr double kDistinctLineShare = 0.25;
 constexpr double kArrivedAlongMm = 0.05;         // y: the setpoint is at the peak this close to it
@@ -498,6 +498,9 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                             .to = std::max(crossLoS_, crossHiS_),
                             .depthMm = followDepthMm_.value_or(crossDepthMm_)};
                     }
+                    // The vein is avoided, and no longer followed, in the search that follows.
+                    avoidDepthMm_ = followDepthMm_.value_or(crossDepthMm_);
+                    followDepthMm_.reset();
                     if (ijvSinceCca_ >= params_.maxIjvAttempts) {
                         // The cap (the paper's robot got trapped pressing veins) ends this angle's search,
                         // not the sequence: the next angle crosses the neck elsewhere, and the veins found
@@ -508,14 +511,10 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                         std::snprintf(why.data(), why.size(), "%d compressible vessels (IJV) and no CCA",
                                       ijvSinceCca_);
                         ijvSinceCca_ = 0;
-                        avoidDepthMm_ = followDepthMm_.value_or(crossDepthMm_);
-                        followDepthMm_.reset();
                         beginCcaSearch(in.tS, true, why.data());
                         return;
                     }
                     ++scanEpoch_;
-                    avoidDepthMm_ = followDepthMm_.value_or(crossDepthMm_);
-                    followDepthMm_.reset();
                     enter(
                         State::CcaSearch, in.tS,
                         "IJV: diameter %.1f -> %.1f mm (%.0f%%) under the %.0f mm press; searching beyond it",
@@ -595,14 +594,14 @@ double ProbeSequence::placedAt(double tS) const {
     return entry(n - 1).second;
 }
 
-std::optional<LumenProfile::ScorePeak> ProbeSequence::distinctLine(double range) const {
+std::optional<double> ProbeSequence::distinctLine(double range) const {
     const auto line = profile_.scorePeak(0.0, kScoreWindowMm, 0.0, range, &LumenProfile::Sample::lineScore);
     const auto score = profile_.scorePeak(0.0, kScoreWindowMm, 0.0, range);
     if (!line || !score || line->mean <= 0.0 || line->mean < kDistinctLineRatio * line->typical ||
         line->mean < kDistinctLineShare * score->mean) {
         return std::nullopt;
     }
-    return LumenProfile::ScorePeak{.pos = line->pos, .mean = line->mean, .typical = score->typical};
+    return line->pos;
 }
 
 void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
@@ -725,8 +724,8 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                     // A distinct double line anywhere across the artery places the axis itself, even where
                     // the widest lies beyond the window (the dip on the axis and a vein beside it skew the
                     // blunt chord: hard0023 held 1.0 mm off with the double line 1.8 mm from its widest).
-                    peakAt_ = distinct->pos;
-                    scoreFloor_ = distinct->typical;
+                    peakAt_ = *distinct;
+                    scoreFloor_ = best ? best->typical : scoreFloor_;  // the score's median over the artery
                     stopOn_ = "a distinct double line";
                 } else if (best) {
                     // Only a clear peak: where the intima does not show (an artery pitched across the

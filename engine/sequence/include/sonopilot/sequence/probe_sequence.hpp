@@ -249,10 +249,9 @@ private:
     std::array<std::pair<double, double>, 32> placed_{};  ///< (tS, position), a ring
     std::size_t placedWrites_ = 0;
     [[nodiscard]] double placedAt(double tS) const;  ///< interpolated; clamped to the ring's span
-    /// The last y pass's distinct double-line peak over the artery within `range` of the scan's centre: its
-    /// position, its mean, and the intima score's median over the artery (typical); empty where none stands
-    /// out.
-    [[nodiscard]] std::optional<LumenProfile::ScorePeak> distinctLine(double range) const;
+    /// Where the last y pass's double line peaks distinctly over the artery, within `range` of the scan's
+    /// centre; empty where it does not stand out.
+    [[nodiscard]] std::optional<double> distinctLine(double range) const;
     int framesAtPeak_ = 0;                  ///< final approach: frames taken at the peak
     int missedAtPeak_ = 0;                  ///< final approach: frames there without the vessel
     std::optional<double> commandAtPeakS_;  ///< final approach: when the command reached the peak
