@@ -84,7 +84,7 @@ SyntheticFrame makeFrame(const SyntheticSpec& spec) {
                 }
             }
             if (spec.ijvAbove) {
-                const double jc = cy - r - 4.0 / s;  // 4 mm above the CCA's near wall
+                const double jc = cy - r - spec.ijvGapMm / s - 1.6 / s;  // its lumen that far above
                 const double jr = 1.6 / s;
                 const double d = std::abs(y - jc) - jr;
                 if (d < 0) {
@@ -93,7 +93,7 @@ SyntheticFrame makeFrame(const SyntheticSpec& spec) {
                     e = 0.55F;  // a vein's thin wall
                 }
             }
-            row[x] = e;
+            row[x] = e * static_cast<float>(std::max(0.2, 1.0 - spec.falloffPerMm * y * s));
         }
     }
     // Fully developed speckle: the amplitude of a circular Gaussian (Rayleigh), mean 1; correlated over about

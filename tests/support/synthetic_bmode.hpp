@@ -22,6 +22,9 @@ struct SyntheticSpec {
     double imtMm = 0.6;
     bool intima = true;            ///< the intima's bright line (on-axis view); false: one merged wall echo
     bool ijvAbove = false;         ///< a second, thin-walled dark band (the IJV) above the CCA
+    double ijvGapMm = 2.4;         ///< between the IJV's lumen and the CCA's: under 1.4 mm, a septum
+    double falloffPerMm = 0.0;     ///< the echo falls by this fraction per mm of depth (attenuation the TGC
+                                   ///< leaves), down to a fifth of the surface's
     double centreXFraction = 0.5;  ///< for Transverse and Oval: where across the image
     double leftDarkFraction =
         0.0;  ///< an air band (partial contact) at the left edge, as a fraction of width

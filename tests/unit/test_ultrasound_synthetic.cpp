@@ -119,6 +119,41 @@ private slots:
         QVERIFY(farLiErrorMm(a, frame.farLiY, spec.spacingMm) < 0.3);
     }
 
+    // The walls' echo is judged against the tissue at their depth and up to the next lumen: a deep artery
+    // on a frame that darkens with depth (the attenuation outran the TGC), and an artery under the IJV with
+    // only a septum between them, are longitudinal sections.
+    void wallsAreJudgedAtTheirDepthAndUpToTheNextLumen_data() {
+        QTest::addColumn<double>("depthMm");
+        QTest::addColumn<double>("falloffPerMm");
+        QTest::addColumn<bool>("ijvAbove");
+        QTest::addColumn<double>("ijvGapMm");
+        QTest::newRow("deep artery, the frame darkening with depth") << 20.0 << 0.04 << false << 0.0;
+        QTest::newRow("deeper, darkening less") << 22.0 << 0.03 << false << 0.0;
+        QTest::newRow("artery under the IJV, a 0.4 mm septum") << 14.0 << 0.0 << true << 0.4;
+        QTest::newRow("both") << 20.0 << 0.04 << true << 0.4;
+    }
+    void wallsAreJudgedAtTheirDepthAndUpToTheNextLumen() {
+        QFETCH(double, depthMm);
+        QFETCH(double, falloffPerMm);
+        QFETCH(bool, ijvAbove);
+        QFETCH(double, ijvGapMm);
+        SyntheticSpec spec;
+        spec.depthMm = depthMm;
+        spec.falloffPerMm = falloffPerMm;
+        spec.ijvAbove = ijvAbove;
+        spec.ijvGapMm = ijvGapMm;
+        BModeAnalyzer analyzer;
+        analyzer.setFollowDepth(depthMm);
+        const auto& a = analyzer.analyze(makeFrame(spec).grey, spec.spacingMm);
+        QVERIFY2(a.cca.cca, a.cca.reason);
+        QVERIFY(a.cca.followed.has_value());
+        QCOMPARE(*a.cca.followed, std::size_t{0});
+        const auto& c = a.cca.candidates.front();
+        QVERIFY2(c.longitudinal, c.rejected);
+        QVERIFY2(c.wallContrast >= AnalysisParams{}.minWallContrast,
+                 qPrintable(QString::number(c.wallContrast)));
+    }
+
     void followedVesselIsChosen_data() {
         QTest::addColumn<double>("followMm");  // < 0: none
         QTest::addColumn<double>("avoidMm");   // < 0: none

@@ -149,6 +149,60 @@ bool linked(const Run& a, const Run& b, int gap) {
     return std::abs(a.y0 - b.y0) < gap && 3 * std::min(la, lb) >= 2 * std::max(la, lb);
 }
 
+// The typical tissue down the image (CcaWorkspace::tissueAt): Tukey's resistant line through the rows'
+// medians across the columns (the medians of the upper and lower thirds of the rows, and of their depths),
+// then again without the rows well below that line (a longitudinal lumen or gap darkens its rows across the
+// image). Medians, because the walls' and the skin's bright rows would pull a least-squares line up. Our
+// addition: the paper's images are gained to an even brightness, but where the attenuation outruns the TGC
+// (hard0039 at 13 MHz: tissue at grey 83 at 10 mm, 60 at 29 mm) a deep artery's walls, plainly echogenic
+// against the tissue beside them, stood below the frame's median column mean (41 against 45), and failed
+// the contrast test on every frame on its axis.
+void fitTissueLine(CcaWorkspace& ws, int columns) {
+    constexpr double kDarkRow = 0.75;  // of the line: a row this far below it is a lumen's
+    const int h = ws.height;
+    std::vector<float>& rows = ws.scratch2;
+    rows.resize(static_cast<std::size_t>(h));
+    ws.scratch.resize(static_cast<std::size_t>(columns));
+    for (int y = 0; y < h; ++y) {
+        for (int i = 0; i < columns; ++i) {
+            ws.scratch[static_cast<std::size_t>(i)] = ws.profile(i)[y];
+        }
+        rows[static_cast<std::size_t>(y)] = median(ws.scratch, ws.scratch.size());
+    }
+    ws.tissueRow0 = 0.0;
+    ws.tissueSlope = 0.0;
+    ws.tissueLine = ws.tissueLevel;
+    for (int pass = 0; pass < 2; ++pass) {
+        // The median value and the median row of one third's rows, those not dark on the second pass.
+        const auto third = [&](int from, int to) -> std::optional<std::pair<double, double>> {
+            ws.scratch.clear();
+            int first = -1;
+            int last = -1;
+            for (int y = from; y < to; ++y) {
+                const float v = rows[static_cast<std::size_t>(y)];
+                if (pass == 0 || v >= kDarkRow * ws.tissueLineAt(y)) {
+                    ws.scratch.push_back(v);
+                    first = first < 0 ? y : first;
+                    last = y;
+                }
+            }
+            if (ws.scratch.empty()) {
+                return std::nullopt;
+            }
+            return std::pair{0.5 * (first + last),
+                             static_cast<double>(median(ws.scratch, ws.scratch.size()))};
+        };
+        const auto upper = third(0, h / 3);
+        const auto lower = third(h - h / 3, h);
+        if (!upper || !lower || lower->first <= upper->first) {
+            break;
+        }
+        ws.tissueSlope = (lower->second - upper->second) / (lower->first - upper->first);
+        ws.tissueRow0 = upper->first;
+        ws.tissueLine = upper->second;
+    }
+}
+
 // Eq. 2: a point for every neighbouring pair of columns that is not continuous.
 int penaltyOf(const CcaWorkspace::Band& band, int gap) {
     const int n = static_cast<int>(band.y0.size());
@@ -165,6 +219,26 @@ double bandMean(const float* p, int y0, int y1, int h) {
     y0 = std::clamp(y0, 0, h);
     y1 = std::clamp(y1, 0, h);
     return y1 > y0 ? mean(p + y0, p + y1) : -1.0;
+}
+
+// The nearest dark run's end above row y0 of column i (0 where none), and the nearest's start below row y1
+// (h where none): the wall between two stacked lumens (the IJV over the CCA) is the septum between them.
+int darkRunAbove(const CcaWorkspace& ws, int i, int y0) {
+    int edge = 0;
+    for (int k = 0; k < ws.runCount[static_cast<std::size_t>(i)]; ++k) {
+        const Run& r = ws.runs[static_cast<std::size_t>(i * kMaxRunsPerColumn + k)];
+        edge = r.y1 < y0 ? std::max(edge, r.y1) : edge;
+    }
+    return edge;
+}
+
+int darkRunBelow(const CcaWorkspace& ws, int i, int y1) {
+    int edge = ws.height;
+    for (int k = 0; k < ws.runCount[static_cast<std::size_t>(i)]; ++k) {
+        const Run& r = ws.runs[static_cast<std::size_t>(i * kMaxRunsPerColumn + k)];
+        edge = r.y0 > y1 ? std::min(edge, r.y0) : edge;
+    }
+    return edge;
 }
 
 // The measures of one band that decide whether it is a longitudinal CCA section.
@@ -185,6 +259,7 @@ LumenCandidate describe(const Geometry& g, const AnalysisParams& params, CcaWork
     struct Side {
         double wall = 0.0;
         double noise = 0.0;
+        double row = 0.0;  // the 1 mm's middle
         int count = 0;
     };
     Side far;
@@ -212,13 +287,20 @@ LumenCandidate describe(const Geometry& g, const AnalysisParams& params, CcaWork
         const float* p = ws.profile(i);
         lumen += mean(p + y0, p + y1);
         lumenNoise += noiseAt((y0 + y1) / 2);
-        far.wall += std::max(0.0, bandMean(p, y1, y1 + wallBand, h));
-        far.noise += noiseAt(y1 + wallBand / 2);
+        // The 1 mm beyond each wall, up to another lumen's edge: past a septum that band took the next
+        // lumen's dark rows for the wall's (hard0039: the artery's near wall, the IJV's far one, at 41
+        // against the tissue's 40 beside it, with the septum itself at 60-76).
+        const int farEnd = std::min(y1 + wallBand, darkRunBelow(ws, i, y1));
+        far.wall += std::max(0.0, bandMean(p, y1, farEnd, h));
+        far.noise += noiseAt((y1 + farEnd) / 2);
+        far.row += 0.5 * (y1 + farEnd);
         ++far.count;
-        const double nearMean = bandMean(p, y0 - wallBand, y0, h);
+        const int nearStart = std::max(y0 - wallBand, darkRunAbove(ws, i, y0));
+        const double nearMean = bandMean(p, nearStart, y0, h);
         if (y0 >= wallBand / 2 && nearMean >= 0.0) {
             near.wall += nearMean;
-            near.noise += noiseAt(y0 - wallBand / 2);
+            near.noise += noiseAt((nearStart + y0) / 2);
+            near.row += 0.5 * (nearStart + y0);
             ++near.count;
         }
     }
@@ -246,13 +328,14 @@ LumenCandidate describe(const Geometry& g, const AnalysisParams& params, CcaWork
     // greys (hard0013 at 7.5 MHz and +16 dB: 1.46 against the 2.0 asked, its walls plainly visible). At the
     // preset the noise is black and the ratio is the raw one. The noise is each one's depth's: the TGC lifts
     // a deep wall's noise more than a shallow lumen's. Tissue around a dark gap is no brighter than the rest
-    // of the frame, which wallContrast still tests on the raw greys.
+    // of the tissue at its depth, which wallContrast still tests on the raw greys.
     const double farMean = far.wall / far.count;
     const double nearMean = near.wall / near.count;
     const double wallOverNoise =
         std::min(farMean - far.noise / far.count, nearMean - near.noise / near.count);
     c.wallRatio = wallOverNoise / std::max(1.0, c.lumenMean - lumenNoise / k);
-    c.wallContrast = std::min(farMean, nearMean) / std::max(1.0, ws.tissueLevel);
+    c.wallContrast = std::min(farMean / std::max(1.0, ws.tissueAt(far.row / far.count)),
+                              nearMean / std::max(1.0, ws.tissueAt(near.row / near.count)));
 
     const double coverage = static_cast<double>(last - first + 1) / n;
     const double diameterMm = c.diameterPx * g.spacingMm;
@@ -403,6 +486,7 @@ void detectCca(const Geometry& g, const AnalysisParams& params, std::optional<do
     sampleProfiles(g, std::max(1, g.px(params.smoothMm)), ws);
     ws.scratch.assign(ws.columnMean.begin(), ws.columnMean.end());
     ws.tissueLevel = median(ws.scratch, ws.scratch.size());
+    fitTissueLine(ws, n);
     extractRuns(g.px(params.minRunMm), ws);
 
     // Group runs whose bottoms are close in neighbouring columns (or across one missing column).

@@ -56,6 +56,18 @@ struct CcaWorkspace {
     std::vector<int> prefix;        ///< vertical prefix sums of one column
     std::vector<float> reciprocal;  ///< 1 / (window rows x taps), by window rows
     double tissueLevel = 0.0;       ///< median of the column means: the frame's typical brightness
+    /// The tissue down the image: a line through the rows' medians across the columns, less the dark rows
+    /// (lumens, gaps), tissueLine + tissueSlope * (y - tissueRow0). Log-compressed echoes fall linearly
+    /// with depth where the TGC leaves some attenuation uncompensated.
+    double tissueLine = 0.0;
+    double tissueSlope = 0.0;
+    double tissueRow0 = 0.0;
+    [[nodiscard]] double tissueLineAt(double y) const noexcept {
+        return tissueLine + tissueSlope * (y - tissueRow0);
+    }
+    /// The typical tissue at row y, for the walls' contrast: the line there, at most the frame's
+    /// (tissueLevel), so that only where the image darkens with depth is the bar lower than the frame's.
+    [[nodiscard]] double tissueAt(double y) const noexcept { return std::min(tissueLevel, tissueLineAt(y)); }
     /// The receiver's noise's mean grey on each row of the area (BModeAnalyzer::setReceiverNoise), for the
     /// noise, spacing and rows it was made for.
     std::vector<float> noiseByRow;

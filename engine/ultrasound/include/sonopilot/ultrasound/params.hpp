@@ -38,8 +38,9 @@ struct AnalysisParams {
     /// Intensity check outside the contour (the paper's cure for Fig. 8b): the band beyond each wall must be
     /// this many times brighter than the lumen (means over 1 mm bands).
     double minWallToLumenRatio = 2.0;
-    /// ...and brighter than the frame's typical tissue (median column mean): vessel walls are echogenic,
-    /// while the tissue around a non-vessel dark gap is ordinary.
+    /// ...and brighter than the typical tissue at its depth (the frame's median column mean, or less where
+    /// the image darkens with depth): vessel walls are echogenic, while the tissue around a non-vessel dark
+    /// gap is ordinary.
     double minWallContrast = 1.10;
     /// A followed vessel (BModeAnalyzer::setFollowDepth) is the valid lumen centred within this of the
     /// followed depth, or within this fraction of its diameter where that is more: a frame's motion (the

@@ -28,9 +28,11 @@ struct LumenCandidate {
     double diameterVariation = 0.0;  ///< interquartile spread of the diameter along the band, over its median
     cv::Point2f centre;              ///< mean of the band's centre line, in frame pixels
     double lumenMean = 0.0;          ///< grey level inside
-    double wallRatio = 0.0;     ///< min(beyond far wall, beyond near wall) / lumen, means over 1 mm bands
-    double wallContrast = 0.0;  ///< the same wall level over the image's median column mean (typical tissue)
-    bool longitudinal = false;  ///< passes the coverage, diameter and parallelism checks
+    /// min(beyond far wall, beyond near wall) / lumen, means over 1 mm bands (to another lumen's edge)
+    double wallRatio = 0.0;
+    /// The same walls' levels, each over the typical tissue at its depth
+    double wallContrast = 0.0;
+    bool longitudinal = false;       ///< passes the coverage, diameter and parallelism checks
     const char* rejected = nullptr;  ///< why it is not a CCA section, or nullptr
 };
 
