@@ -123,9 +123,11 @@ struct Script {
             (void)cycle(k % 10 == 0 ? std::optional<ImageFeedback>(next()) : std::nullopt);
         }
     }
-    // From the search to the end of the IJV test on a vessel `depthMm` deep, which the 7 mm press collapses
-    // to 2 mm where `vein` (the artery keeps its 7 mm); returns the state the test ended in.
-    State pressVesselAt(double depthMm, bool vein) {
+    // From the search to the end of the IJV test on a 7 mm vessel `depthMm` deep, which the 7 mm press
+    // collapses to 2 mm where `vein` (the artery keeps its 7 mm); returns the state the test ended in.
+    State pressVesselAt(double depthMm, bool vein) { return pressVesselTo(depthMm, vein ? 2.0 : 7.0); }
+    // The same, the vessel `pressedMm` wide under the press.
+    State pressVesselTo(double depthMm, double pressedMm) {
         runUntil(State::IjvTest, 120.0, [&] { return vesselFrame(depthMm); });
         if (seq.state() != State::IjvTest) {
             return seq.state();
@@ -136,9 +138,9 @@ struct Script {
             if (k % 10 == 0) {
                 f = vesselFrame(depthMm);
                 // Pressed: along the beam (probe +z), which the path's turns tilt away from the base's -z.
-                if (vein && (entry.inverse() * setpoint).translation().z() > 3.0) {
-                    f->diameterMm = 2.0;
-                    f->followedDiameterMm = 2.0;
+                if ((entry.inverse() * setpoint).translation().z() > 3.0) {
+                    f->diameterMm = pressedMm;
+                    f->followedDiameterMm = pressedMm;
                 }
             }
             (void)cycle(f);
@@ -907,6 +909,25 @@ private slots:
     // The cap on IJV attempts (the paper's robot got trapped pressing veins) counts per search: veins
     // rejected before a hold do not count against the search that follows a lost hold. Three in one search
     // end that angle's search: the next angle crosses the neck elsewhere (the search angles cap the whole).
+    // The IJV test's threshold, 20% (ours; the paper gives none): a vein already squashed by the scan's
+    // indentation, or pressed only to the force cap, narrows by a fifth to a quarter, where the artery under
+    // the press changes by its pulse and a little more.
+    void theIjvTestTellsASquashedVeinFromTheArtery_data() {
+        QTest::addColumn<double>("pressedMm");  // of the 7 mm vessel, under the press
+        QTest::addColumn<bool>("vein");
+        QTest::newRow("a vein narrowing by 22%") << 5.46 << true;
+        QTest::newRow("a vein collapsing") << 2.0 << true;
+        QTest::newRow("an artery narrowing by 12%") << 6.16 << false;
+        QTest::newRow("an artery widening by 10%") << 7.7 << false;
+    }
+    void theIjvTestTellsASquashedVeinFromTheArtery() {
+        QFETCH(double, pressedMm);
+        QFETCH(bool, vein);
+        Script s;
+        s.reachCcaSearch();
+        QCOMPARE(s.pressVesselTo(15.0, pressedMm), vein ? State::CcaSearch : State::IntimaSearch);
+    }
+
     void theIjvCapCountsPerSearch_data() {
         QTest::addColumn<int>("veinsBefore");  // rejected before the artery is found and held
         QTest::addColumn<int>("veinsAfter");   // rejected after the hold is lost (-1: not held)

@@ -98,8 +98,10 @@ void addSequenceKeys(Schema& s) {
                "6.1-6.5 +- 1 mm, Krejza 2006; the measured chord runs to some 15% over it): the IJV, or the "
                "IJV and the CCA in one band. It is passed over without the IJV test (our addition; 0: "
                "off)."));
-    s.add(number("sequence.ijv_change_threshold", 0.3, 0.05, 0.9,
-                 "IJV test: relative diameter change under the press that marks the IJV."));
+    s.add(number("sequence.ijv_change_threshold", 0.2, 0.05, 0.9,
+                 "IJV test: relative diameter change under the press that marks the IJV (the paper gives "
+                 "none; ours: on the virtual patients the artery changed by under 20% in 92 of 95 held "
+                 "runs, and the veins that 30% took for the artery by 12-29%)."));
     s.add(integer(
         "sequence.max_ijv_attempts", 3, 1, 8,
         "IJV test: rejected vessels before the sequence gives up (the paper's robot got trapped here)."));

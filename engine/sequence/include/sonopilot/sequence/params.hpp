@@ -32,7 +32,7 @@ struct SequenceParams {
     double contactForceN = 2.0;   ///< a force this high says skin contact too, where the image does not
     double ijvLightForceN = 2.0;  ///< the IJV test measures the vessel no harder pressed than this
     double maxCcaDiameterMm = 12.0;   ///< a lumen wider than this at its widest is not the CCA (0: off)
-    double ijvChangeThreshold = 0.3;  ///< relative diameter change that marks the compressible IJV
+    double ijvChangeThreshold = 0.2;  ///< relative diameter change that marks the compressible IJV
     int maxIjvAttempts = 3;
     double ijvExclusionMm = 4.0;  ///< path length either side of a rejected IJV not searched again
     // Intima search (Fig. 6b) and hold
