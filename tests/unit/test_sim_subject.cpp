@@ -3,6 +3,7 @@
 
 #include <QTemporaryDir>
 #include <QtTest>
+#include <cmath>
 #include <fstream>
 #include <set>
 
@@ -156,6 +157,15 @@ private slots:
             const auto line =
                 anatomyAt(s, 0.0, 0.0).trachea.alongLine(probe.translation(), probe.linear().col(2));
             QVERIFY2(line.a > 0.0 && line.c - line.b * line.b / (4.0 * line.a) > 1.0, s.id.c_str());
+            // And the artery's lumen lies outside the trachea's cartilage wall, by more than half a
+            // millimetre (the draw keeps a millimetre): the distance from the air column's axis is its radius
+            // times the square root of its quadric.
+            const Anatomy anatomy = anatomyAt(s, 0.0, 0.0);
+            const Eigen::Vector3d fromTrachea = anatomy.ccaCentre - anatomy.trachea.centre;
+            const double apartMm =
+                kTracheaAirRadiusMm * std::sqrt(fromTrachea.dot(anatomy.trachea.shape * fromTrachea));
+            QVERIFY2(apartMm - anatomy.ccaLumenRadiusMm > kTracheaAirRadiusMm + anatomy.tracheaWallMm + 0.5,
+                     s.id.c_str());
             if (!hard) {  // the documented default ranges
                 QVERIFY(s.ccaDiameterMm >= 5.0 && s.ccaDiameterMm <= 9.0);
                 QVERIFY(s.ccaDepthMm >= 10.0 && s.ccaDepthMm <= 30.0);

@@ -110,7 +110,23 @@ double tracheaCentreDepthMm(const Subject& s) {
 double minCcaLateralMm(const Subject& s, double clearanceMm) {
     const double r = s.neckRadiusMm;
     const double fromAxis = r - tracheaCentreDepthMm(s);  // the trachea's centre from the neck's axis
-    return fromAxis > 0.0 ? (kTracheaAirRadiusMm + clearanceMm) * r / fromAxis : r;
+    if (fromAxis <= 0.0) {
+        return r;
+    }
+    // The beam over the artery, along the skin's inward normal at x = r sin t, passes the trachea's centre
+    // at fromAxis sin t.
+    const double beam = (kTracheaAirRadiusMm + clearanceMm) * r / fromAxis;
+    // The artery's centre lies on that normal at r - depth from the neck's axis, fromAxis from the
+    // trachea's centre's direction by the angle t: the centres stand sqrt(a^2 + f^2 - 2 a f cos t) apart,
+    // which must reach the air's radius, the trachea's wall, the lumen's radius and the clearance.
+    const double a = r - s.ccaDepthMm;
+    const double apart = kTracheaAirRadiusMm + Anatomy{}.tracheaWallMm + 0.5 * s.ccaDiameterMm + clearanceMm;
+    double artery = r;
+    if (a > 0.0) {
+        const double cosT = (a * a + fromAxis * fromAxis - apart * apart) / (2.0 * a * fromAxis);
+        artery = cosT >= 1.0 ? 0.0 : (cosT <= -1.0 ? r : r * std::sqrt(1.0 - cosT * cosT));
+    }
+    return std::min(r, std::max(beam, artery));
 }
 
 ProbePose probeOverCca(const Subject& s, double lateralOffsetMm, double heightMm) {

@@ -9,7 +9,9 @@
 namespace sonopilot::sim {
 namespace {
 
-constexpr double kTracheaClearanceMm = 0.5;  // the beam over the artery passes the tracheal air by this
+// The beam over the artery passes the tracheal air by this, and the lumen the trachea's cartilage wall: the
+// artery's own wall (intima-media and adventitia) at least lies between them.
+constexpr double kTracheaClearanceMm = 1.0;
 
 class Draw {
 public:

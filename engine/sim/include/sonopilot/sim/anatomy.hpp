@@ -74,10 +74,11 @@ inline constexpr double kTracheaAirRadiusMm = 9.0;
 [[nodiscard]] double tracheaCentreDepthMm(const Subject& s);
 
 /// The least `cca_lateral_mm` for which the beam normal to the skin over the artery passes `clearanceMm`
-/// lateral of the trachea's air column. The beam points at the neck's axis, so it passes the trachea's
-/// centre at (r - t) lateral / r (r the neck's radius, t the trachea's depth): in a small neck a deep artery
-/// drawn close to the midline would lie over the air, or in it, which no neck has (the thyroid lobe lies
-/// between them).
+/// lateral of the trachea's air column, and the artery's lumen lies `clearanceMm` outside the trachea's
+/// cartilage wall. The beam points at the neck's axis, so it passes the trachea's centre at (r - t) lateral
+/// / r (r the neck's radius, t the trachea's depth), and the artery lies on it: in a small neck a deep
+/// artery drawn close to the midline would lie over the air, or against it, or in it, which no neck has
+/// (the thyroid lobe lies between them).
 [[nodiscard]] double minCcaLateralMm(const Subject& s, double clearanceMm);
 
 /// Depth of a point below the neck's (undeformed) skin: negative outside.
