@@ -152,6 +152,10 @@ private slots:
         QVERIFY2(c.longitudinal, c.rejected);
         QVERIFY2(c.wallContrast >= AnalysisParams{}.minWallContrast,
                  qPrintable(QString::number(c.wallContrast)));
+        // And against the tissue at the walls' depth, not against a line gone dark: the fixture's wall band
+        // (intima, media, adventitia) echoes about twice its tissue (1.6-1.9 in even frames, 2.1-2.6 here;
+        // 4.1-4.4 with the line's rows misplaced).
+        QVERIFY2(c.wallContrast < 3.0, qPrintable(QString::number(c.wallContrast)));
     }
 
     void followedVesselIsChosen_data() {

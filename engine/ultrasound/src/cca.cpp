@@ -157,28 +157,48 @@ bool linked(const Run& a, const Run& b, int gap) {
 // (hard0039 at 13 MHz: tissue at grey 83 at 10 mm, 60 at 29 mm) a deep artery's walls, plainly echogenic
 // against the tissue beside them, stood below the frame's median column mean (41 against 45), and failed
 // the contrast test on every frame on its axis.
+//
+// The line is fitted to about kLineRows rows spread evenly down the image (the profiles are smoothed over
+// several rows already): a median across the columns on every row of every frame cost a third of the
+// analysis (bench ultrasound: 550 us a frame, 426 with 80 rows). With 40 (370 us) the walls' contrast on
+// the 40 real frames moved by up to 2.4 (0.9 with 80), and s0088 of the default 100 held a shallow lumen.
 void fitTissueLine(CcaWorkspace& ws, int columns) {
     constexpr double kDarkRow = 0.75;  // of the line: a row this far below it is a lumen's
+    constexpr int kLineRows = 80;
     const int h = ws.height;
-    std::vector<float>& rows = ws.scratch2;
-    rows.resize(static_cast<std::size_t>(h));
-    ws.scratch.resize(static_cast<std::size_t>(columns));
-    for (int y = 0; y < h; ++y) {
-        for (int i = 0; i < columns; ++i) {
-            ws.scratch[static_cast<std::size_t>(i)] = ws.profile(i)[y];
-        }
-        rows[static_cast<std::size_t>(y)] = median(ws.scratch, ws.scratch.size());
-    }
+    const int step = std::max(1, h / kLineRows);
+    const int sampled = (h + step - 1) / step;
+    const auto cols = static_cast<std::size_t>(columns);
     ws.tissueRow0 = 0.0;
     ws.tissueSlope = 0.0;
     ws.tissueLine = ws.tissueLevel;
+    if (cols == 0) {
+        return;
+    }
+    // The sampled rows' values, row by row, filled column by column (the profiles are column-major).
+    std::vector<float>& byRow = ws.scratch3;
+    byRow.resize(static_cast<std::size_t>(sampled) * cols);
+    for (std::size_t i = 0; i < cols; ++i) {
+        const float* p = ws.profile(static_cast<int>(i));
+        for (int k = 0; k < sampled; ++k) {
+            byRow[static_cast<std::size_t>(k) * cols + i] = p[k * step];
+        }
+    }
+    std::vector<float>& rows = ws.scratch2;
+    rows.assign(static_cast<std::size_t>(h), 0.0F);
+    for (int k = 0; k < sampled; ++k) {
+        const auto first = byRow.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(k) * cols);
+        const auto mid = first + static_cast<std::ptrdiff_t>(cols / 2);
+        std::nth_element(first, mid, first + static_cast<std::ptrdiff_t>(cols));
+        rows[static_cast<std::size_t>(k * step)] = *mid;
+    }
     for (int pass = 0; pass < 2; ++pass) {
         // The median value and the median row of one third's rows, those not dark on the second pass.
         const auto third = [&](int from, int to) -> std::optional<std::pair<double, double>> {
             ws.scratch.clear();
             int first = -1;
             int last = -1;
-            for (int y = from; y < to; ++y) {
+            for (int y = (from + step - 1) / step * step; y < to; y += step) {
                 const float v = rows[static_cast<std::size_t>(y)];
                 if (pass == 0 || v >= kDarkRow * ws.tissueLineAt(y)) {
                     ws.scratch.push_back(v);

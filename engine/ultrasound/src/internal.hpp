@@ -88,6 +88,7 @@ struct CcaWorkspace {
     Band best;
     std::vector<float> scratch;
     std::vector<float> scratch2;
+    std::vector<float> scratch3;  ///< the tissue line's sampled rows, row-major
     int height = 0;
     [[nodiscard]] const float* profile(int i) const {
         return profiles.data() + static_cast<std::size_t>(i) * height;
