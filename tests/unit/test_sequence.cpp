@@ -1006,7 +1006,9 @@ private slots:
         };
         s.runUntil(State::Holding, 120.0, frameHere);
         QCOMPARE(s.seq.state(), State::Holding);
-        QVERIFY2(std::abs(offsetMm() - stopMm) < 0.2, qPrintable(QString::number(offsetMm())));
+        // Within the arrival's 0.05 mm: the scores' median over three frames, placed at the newest frame's
+        // place, stopped a frame (0.09 mm at the scan's speed) past the peak.
+        QVERIFY2(std::abs(offsetMm() - stopMm) < 0.05, qPrintable(QString::number(offsetMm())));
     }
 
     // Where the last pass across the artery shows no clear intima, the array is not aligned with it (the z

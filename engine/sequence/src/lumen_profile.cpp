@@ -26,7 +26,8 @@ constexpr double kMaxResidual = 0.03;
 void LumenProfile::add(const Sample& sample) noexcept {
     if (count_ < kCapacity && std::isfinite(sample.pos) && std::isfinite(sample.diameterMm) &&
         sample.diameterMm >= 0.0 && std::isfinite(sample.depthMm) &&
-        (!sample.chordCurvature || std::isfinite(*sample.chordCurvature))) {
+        (!sample.chordCurvature || std::isfinite(*sample.chordCurvature)) &&
+        (!sample.scorePos || std::isfinite(*sample.scorePos))) {
         samples_[count_++] = sample;
     }
 }
@@ -34,7 +35,7 @@ void LumenProfile::add(const Sample& sample) noexcept {
 int LumenProfile::bestScoreNear(double pos, double halfWidth) const noexcept {
     int best = 0;
     for (std::size_t i = 0; i < count_; ++i) {
-        if (std::abs(samples_[i].pos - pos) <= halfWidth) {
+        if (std::abs(samples_[i].scoreAt() - pos) <= halfWidth) {
             best = std::max(best, samples_[i].score);
         }
     }
@@ -130,19 +131,19 @@ std::optional<LumenProfile::ScorePeak> LumenProfile::scorePeak(double anchor, do
     std::size_t n = 0;
     for (std::size_t i = lo; i <= hi; ++i) {
         scores[n++] = samples_[i].*score;
-        if (std::abs(samples_[i].pos - around) > within) {
+        if (std::abs(samples_[i].scoreAt() - around) > within) {
             continue;
         }
         double sum = 0.0;
         int count = 0;
         for (std::size_t j = lo; j <= hi; ++j) {
-            if (std::abs(samples_[j].pos - samples_[i].pos) <= halfWidth) {
+            if (std::abs(samples_[j].scoreAt() - samples_[i].scoreAt()) <= halfWidth) {
                 sum += samples_[j].*score;
                 ++count;
             }
         }
         if (!best || sum / count > best->mean) {
-            best = ScorePeak{.pos = samples_[i].pos, .mean = sum / count};
+            best = ScorePeak{.pos = samples_[i].scoreAt(), .mean = sum / count};
         }
     }
     if (best) {

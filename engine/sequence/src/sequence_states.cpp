@@ -72,13 +72,15 @@ constexpr double kMinScoreRise = 0.1;  // hold: the peak must stand this far abo
 constexpr double kNarrowedFraction = 0.85;
 constexpr double kSameVeinDepthMm = 2.5;  // a vessel this close in depth to a rejected vein, there, is it
 
-LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score, int lineScore = 0) {
+LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score, int lineScore = 0,
+                              std::optional<double> scorePos = std::nullopt) {
     return f.vessel ? LumenProfile::Sample{.pos = pos,
                                            .diameterMm = f.diameterMm,
                                            .depthMm = f.depthMm,
                                            .score = score,
                                            .lineScore = lineScore,
-                                           .chordCurvature = f.chordCurvature}
+                                           .chordCurvature = f.chordCurvature,
+                                           .scorePos = scorePos}
                     : LumenProfile::Sample{.pos = pos};
 }
 
@@ -621,23 +623,31 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     const auto poseAt = [&](double pos) {
         return y ? translated(centre_, {0.0, pos, 0.0}) : rotated(centre_, Eigen::Vector3d::UnitZ(), pos);
     };
-    // The intima score of a frame is the median of the phase's last three, against speckle.
-    int score = 0;
-    int lineScore = 0;                                           // the same for the double line alone
-    const bool frameHere = image_ && image_->frameS >= phaseS_;  // taken in this phase
-    const bool fresh = frameHere && image_->vessel;
-    if (fresh) {
-        recentLine_[recentCount_ % recent_.size()] = image_->doubleLineScore;
-        recent_[recentCount_++ % recent_.size()] = image_->intimaScore;
-        score = median(recent_, std::min<std::size_t>(recentCount_, recent_.size()));
-        lineScore = median(recentLine_, std::min<std::size_t>(recentCount_, recent_.size()));
-    }
     // Where the setpoint stands along this scan now: frames are placed by where it stood when they were
     // taken. The command runs ahead of the setpoint (the limiter's smoothing), and a result arrives a
     // frame's age after its frame: at the scan's speed, tenths of a millimetre.
     const Eigen::Isometry3d rel = centre_.inverse() * withoutBreath(in.setpoint);
     const double placedNow = y ? rel.translation().y() : std::atan2(rel.linear()(1, 0), rel.linear()(0, 0));
     placed_[placedWrites_++ % placed_.size()] = {in.tS, placedNow};
+    // The intima score of a frame is the median of the phase's last three, against speckle, placed where
+    // the middle one of them was taken: at the newest frame's place the scan's scores lagged by a frame
+    // (0.1 mm at 2 mm/s and 20 frames/s), and the holds on a distinct double line of the hard 120's test
+    // draw stood past the axis in 26 of 30 (by 0.12 mm at the median).
+    int score = 0;
+    int lineScore = 0;                                           // the same for the double line alone
+    std::optional<double> scoreAt;                               // where the median's frames were taken
+    const bool frameHere = image_ && image_->frameS >= phaseS_;  // taken in this phase
+    const bool fresh = frameHere && image_->vessel;
+    const double at = frameHere ? placedAt(image_->frameS) : 0.0;
+    if (fresh) {
+        recentLine_[recentCount_ % recent_.size()] = image_->doubleLineScore;
+        recentAt_[recentCount_ % recent_.size()] = at;
+        recent_[recentCount_++ % recent_.size()] = image_->intimaScore;
+        const std::size_t n = std::min<std::size_t>(recentCount_, recent_.size());
+        score = median(recent_, n);
+        lineScore = median(recentLine_, n);
+        scoreAt = median(recentAt_, n);
+    }
     switch (phase_) {
         case Phase::None:
         case Phase::ToStart:
@@ -654,9 +664,8 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
         case Phase::Sweep: {
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-            if (image_ && image_->frameS >= phaseS_) {
-                const double at = placedAt(image_->frameS);
-                profile_.add(sampleAt(at, *image_, score, lineScore));
+            if (frameHere) {
+                profile_.add(sampleAt(at, *image_, score, lineScore, scoreAt));
                 if (isFollowed(*image_)) {
                     ++followedSeen_;
                     followedAtSum_ += at;
@@ -818,7 +827,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             if (finalPass) {
                 // The paper's stop: the score at 80% of the best crossing the artery. The first y pass only
                 // brings the plane onto the axis (the lumen's widest), the z pass aligns it.
-                if (!frameHere || (!heldShort_ && std::abs(placedAt(image_->frameS) - peakAt_) > arrival)) {
+                if (!frameHere || (!heldShort_ && std::abs(at - peakAt_) > arrival)) {
                     break;
                 }
                 // A frame here without the vessel counts against the stop too: where none shows (a breath or

@@ -28,6 +28,10 @@ public:
         int score = 0;         ///< intima score
         int lineScore = 0;     ///< double-line score (ImageFeedback::doubleLineScore)
         std::optional<double> chordCurvature;
+        /// Where the scores stand, where that is not `pos`: a median over the last frames is the middle
+        /// frame's.
+        std::optional<double> scorePos;
+        [[nodiscard]] double scoreAt() const noexcept { return scorePos.value_or(pos); }
     };
 
     void clear() noexcept { count_ = 0; }

@@ -259,8 +259,9 @@ private:
     int recentred_ = 0;
     int realigned_ = 0;  ///< z passes run again in this intima search, where the last pass saw no intima
     bool partialSeen_ = false;
-    std::array<int, 3> recent_{};      ///< the intima search's last metric values, for their median
-    std::array<int, 3> recentLine_{};  ///< and their double-line scores
+    std::array<int, 3> recent_{};       ///< the intima search's last metric values, for their median
+    std::array<int, 3> recentLine_{};   ///< and their double-line scores
+    std::array<double, 3> recentAt_{};  ///< and where along the scan their frames were taken
     std::size_t recentCount_ = 0;
     int bestScore_ = 0;
     double scoreFloor_ = 0.0;                 ///< the intima score off the axis (the last pass's median)
