@@ -906,9 +906,6 @@ private slots:
                  qPrintable(QString::number(*s.seq.followDepthMm())));
     }
 
-    // The cap on IJV attempts (the paper's robot got trapped pressing veins) counts per search: veins
-    // rejected before a hold do not count against the search that follows a lost hold. Three in one search
-    // end that angle's search: the next angle crosses the neck elsewhere (the search angles cap the whole).
     // The IJV test's threshold, 20% (ours; the paper gives none): a vein already squashed by the scan's
     // indentation, or pressed only to the force cap, narrows by a fifth to a quarter, where the artery under
     // the press changes by its pulse and a little more.
@@ -928,6 +925,9 @@ private slots:
         QCOMPARE(s.pressVesselTo(15.0, pressedMm), vein ? State::CcaSearch : State::IntimaSearch);
     }
 
+    // The cap on IJV attempts (the paper's robot got trapped pressing veins) counts per search: veins
+    // rejected before a hold do not count against the search that follows a lost hold. Three in one search
+    // end that angle's search: the next angle crosses the neck elsewhere (the search angles cap the whole).
     void theIjvCapCountsPerSearch_data() {
         QTest::addColumn<int>("veinsBefore");  // rejected before the artery is found and held
         QTest::addColumn<int>("veinsAfter");   // rejected after the hold is lost (-1: not held)

@@ -635,7 +635,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     // draw stood past the axis in 26 of 30 (by 0.12 mm at the median).
     int score = 0;
     int lineScore = 0;                                           // the same for the double line alone
-    std::optional<double> scoreAt;                               // where the median's frames were taken
+    std::optional<double> scorePos;                              // where the median's frames were taken
     const bool frameHere = image_ && image_->frameS >= phaseS_;  // taken in this phase
     const bool fresh = frameHere && image_->vessel;
     const double at = frameHere ? placedAt(image_->frameS) : 0.0;
@@ -646,7 +646,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
         const std::size_t n = std::min<std::size_t>(recentCount_, recent_.size());
         score = median(recent_, n);
         lineScore = median(recentLine_, n);
-        scoreAt = median(recentAt_, n);
+        scorePos = median(recentAt_, n);
     }
     switch (phase_) {
         case Phase::None:
@@ -665,7 +665,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
             if (frameHere) {
-                profile_.add(sampleAt(at, *image_, score, lineScore, scoreAt));
+                profile_.add(sampleAt(at, *image_, score, lineScore, scorePos));
                 if (isFollowed(*image_)) {
                     ++followedSeen_;
                     followedAtSum_ += at;

@@ -120,7 +120,7 @@ double minCcaLateralMm(const Subject& s, double clearanceMm) {
     // trachea's centre's direction by the angle t: the centres stand sqrt(a^2 + f^2 - 2 a f cos t) apart,
     // which must reach the air's radius, the trachea's wall, the lumen's radius and the clearance.
     const double a = r - s.ccaDepthMm;
-    const double apart = kTracheaAirRadiusMm + Anatomy{}.tracheaWallMm + 0.5 * s.ccaDiameterMm + clearanceMm;
+    const double apart = kTracheaAirRadiusMm + kTracheaWallMm + 0.5 * s.ccaDiameterMm + clearanceMm;
     double artery = r;
     if (a > 0.0) {
         const double cosT = (a * a + fromAxis * fromAxis - apart * apart) / (2.0 * a * fromAxis);

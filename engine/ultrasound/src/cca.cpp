@@ -184,13 +184,13 @@ void fitTissueLine(CcaWorkspace& ws, int columns) {
             byRow[static_cast<std::size_t>(k) * cols + i] = p[k * step];
         }
     }
-    std::vector<float>& rows = ws.scratch2;
-    rows.assign(static_cast<std::size_t>(h), 0.0F);
+    std::vector<float>& rows = ws.scratch2;  // the median of sampled row k, which is image row k * step
+    rows.resize(static_cast<std::size_t>(sampled));
     for (int k = 0; k < sampled; ++k) {
         const auto first = byRow.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(k) * cols);
         const auto mid = first + static_cast<std::ptrdiff_t>(cols / 2);
         std::nth_element(first, mid, first + static_cast<std::ptrdiff_t>(cols));
-        rows[static_cast<std::size_t>(k * step)] = *mid;
+        rows[static_cast<std::size_t>(k)] = *mid;
     }
     for (int pass = 0; pass < 2; ++pass) {
         // The median value and the median row of one third's rows, those not dark on the second pass.
@@ -198,8 +198,9 @@ void fitTissueLine(CcaWorkspace& ws, int columns) {
             ws.scratch.clear();
             int first = -1;
             int last = -1;
-            for (int y = (from + step - 1) / step * step; y < to; y += step) {
-                const float v = rows[static_cast<std::size_t>(y)];
+            for (int k = (from + step - 1) / step; k * step < to; ++k) {
+                const int y = k * step;
+                const float v = rows[static_cast<std::size_t>(k)];
                 if (pass == 0 || v >= kDarkRow * ws.tissueLineAt(y)) {
                     ws.scratch.push_back(v);
                     first = first < 0 ? y : first;

@@ -30,6 +30,8 @@ struct Quadric {
                            const Eigen::Vector3d& acrossDir, double across, double up);
 [[nodiscard]] Quadric ellipsoid(const Eigen::Vector3d& centre, const Eigen::Vector3d& semiAxes);
 
+inline constexpr double kTracheaWallMm = 2.0;  ///< the trachea's cartilage wall, outside its air
+
 struct Anatomy {
     double neckRadiusMm = 58.0;
     Eigen::Vector3d neckAxisPoint{0.0, 0.0, -58.0};  ///< the neck is a cylinder along y through this point
@@ -42,7 +44,7 @@ struct Anatomy {
     double ijvWallMm = 0.25;
     Quadric thyroid;
     Quadric trachea;
-    double tracheaWallMm = 2.0;
+    double tracheaWallMm = kTracheaWallMm;
     double boneDepthMm = 40.0;  ///< the vertebral surface, below the skin at the midline
     std::vector<Quadric> gaps;  ///< the confounders: dark gaps with no wall
     double skinMm = 1.8;
