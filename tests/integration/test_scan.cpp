@@ -182,14 +182,36 @@ private slots:
         QVERIFY(r.success);
     }
 
-    // A subject whose default Start pose lies outside the robot's limits (a turned neck): the operator's
-    // placement moves within the paper's ranges until the limiter accepts it, and the sequence starts.
+    // A subject whose default Start pose lies outside the robot's limits: the operator's placement moves
+    // within the paper's ranges until the limiter accepts it, and the sequence starts. Across the neck first;
+    // round the side of a small neck (the artery 50 degrees round it, as hard0054 of the seed-1 hard 120)
+    // every pose 10-20 mm across is refused, and the distance is measured along the skin.
+    void anUnreachableStartPoseIsMovedWithinThePapersRanges_data() {
+        QTest::addColumn<bool>("roundTheSide");
+        QTest::addColumn<QString>("logLine");
+        QTest::newRow("a turned neck: moved across") << false << "mm lateral across";
+        QTest::newRow("round a small neck's side: along the skin") << true << "mm lateral along the skin";
+    }
     void anUnreachableStartPoseIsMovedWithinThePapersRanges() {
-        const sim::Subject s = sim::drawCohort(20, 1, true)[7];
+        QFETCH(bool, roundTheSide);
+        QFETCH(QString, logLine);
+        sim::Subject s = sim::drawCohort(20, 1, true)[7];
+        if (roundTheSide) {
+            s = typicalSubject();
+            s.neckRadiusMm = 46.0;
+            s.ccaLateralMm = 35.0;
+            s.ccaDepthMm = 26.0;
+        }
+        auto sink = std::make_shared<CollectingSink>();
+        const log::ScopedSink scoped(log::global(), sink);
         runtime::ScanOptions options;
         options.stopAfterS = 3.0;
         const runtime::ScanReport r = runtime::runScan(s, withRobot("sim"), options);
+        log::global().flush();
         QVERIFY2(r.outcome == "stopped", r.toJson().dump().c_str());
+        QVERIFY2(sink->contains("the Start pose 15 mm lateral, 12 mm above is outside the robot's limits"),
+                 "the default pose should have been refused");
+        QVERIFY2(sink->contains(logLine.toStdString()), qPrintable(logLine));
         QCOMPARE(r.limiterRejections, 0U);
     }
 

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <thread>
 
 #include "sonopilot/core/config.hpp"
@@ -110,30 +111,45 @@ double lastEventS(const sim::Subject& s) {
     return last;
 }
 
+// The lateral offset across the patient frame (x) of a point a distance along the skin, away from the
+// midline, from the skin point over the CCA. On a flat neck the two agree; round a small neck's side they do
+// not: 10 mm along the skin of hard0054 (seed 1, the artery 50 degrees round a 46 mm neck) is 5.5 mm across.
+double lateralAcrossMm(const sim::Subject& s, double alongSkinMm) {
+    const double r = s.neckRadiusMm;
+    const double at = std::asin(std::clamp(s.ccaLateralMm / r, -1.0, 1.0));
+    return r * std::sin(std::min(at + alongSkinMm / r, 0.5 * std::numbers::pi)) - s.ccaLateralMm;
+}
+
 // Where the operator sets the probe for Start: the default placement (15 mm lateral, 12 mm above the skin),
 // or, where that pose lies outside the robot's limits (a small or turned neck tilts the skin's normal there
 // beyond the tilt cone), the nearest one within the seed paper's ranges (10-20 mm lateral, 5-20 mm above)
-// that the limiter accepts, as an operator would move it until the console accepts it.
+// that the limiter accepts, as an operator would move it until the console accepts it. The lateral distance
+// is tried across the neck first, then along the skin, as a sonographer measures it on the neck: round the
+// side of a small neck every pose 10-20 mm across lies beyond the tilt cone about home, or past the neck's
+// side (hard0054 and hard0077 of the seed-1 hard cohort were refused Start on every draw).
 sim::Placement startPlacement(const sim::Subject& subject, const motion::Geometry& geometry,
                               const motion::SafetyLimits& limits) {
     const sim::Placement preferred;
     motion::SafetyLimiter check(motion::Kinematics(geometry), limits);
     constexpr std::array<double, 5> kLateralsMm{15.0, 12.0, 18.0, 10.0, 20.0};
     constexpr std::array<double, 5> kHeightsMm{12.0, 8.0, 16.0, 5.0, 20.0};
-    for (const double lateral : kLateralsMm) {
-        for (const double height : kHeightsMm) {
-            sim::Placement p = preferred;
-            p.startLateralMm = lateral;
-            p.startHeightMm = height;
-            const sim::VirtualPatient patient(subject, geometry, p);
-            if (check.reset(patient.inBase(sim::probeOverCca(subject, lateral, height)), 0.0)) {
-                if (lateral != preferred.startLateralMm || height != preferred.startHeightMm) {
+    for (const bool alongSkin : {false, true}) {
+        for (const double lateral : kLateralsMm) {
+            for (const double height : kHeightsMm) {
+                sim::Placement p = preferred;
+                p.startLateralMm = alongSkin ? lateralAcrossMm(subject, lateral) : lateral;
+                p.startHeightMm = height;
+                const sim::VirtualPatient patient(subject, geometry, p);
+                if (!check.reset(patient.inBase(sim::probeOverCca(subject, p.startLateralMm, height)), 0.0)) {
+                    continue;
+                }
+                if (alongSkin || lateral != preferred.startLateralMm || height != preferred.startHeightMm) {
                     kLog.log(
                         log::Level::Info,
                         "%s: the Start pose %.0f mm lateral, %.0f mm above is outside the robot's limits; "
-                        "starting %.0f mm lateral, %.0f mm above",
+                        "starting %.0f mm lateral %s (%.1f mm across), %.0f mm above",
                         subject.id.c_str(), preferred.startLateralMm, preferred.startHeightMm, lateral,
-                        height);
+                        alongSkin ? "along the skin" : "across", p.startLateralMm, height);
                 }
                 return p;
             }
