@@ -1011,6 +1011,49 @@ private slots:
         QVERIFY2(std::abs(offsetMm() - stopMm) < 0.05, qPrintable(QString::number(offsetMm())));
     }
 
+    // The skin sticks to the probe until its shear reaches the friction limit (the seed paper's positional
+    // hysteresis): where the probe turns back, the image follows it by only part of its travel. Here the
+    // image sees the probe displaced over the artery by the probe's travel less half the skin's shear, which
+    // stays within `shearMm` either way (the virtual patient's play); the intima shows nowhere, so the last
+    // pass stops on the lumen's widest. Where each last pass began at its range's edge, the turn back
+    // stretched the chord's profile on the near side and the stop fell short of the axis (0.46 mm here with
+    // 1.3 mm of shear); the run-up before the range keeps it on the axis.
+    void theLastPassStopsOnTheAxisUnderTheSkinsDrag_data() {
+        QTest::addColumn<double>("shearMm");
+        QTest::addColumn<double>("runUpMm");
+        QTest::addColumn<bool>("onTheAxis");  // within 0.1 mm; otherwise more than 0.3 mm off
+        QTest::newRow("no drag") << 0.0 << 2.0 << true;
+        QTest::newRow("the virtual patient's drag") << 1.3 << 2.0 << true;
+        QTest::newRow("no drag, no run-up") << 0.0 << 0.0 << true;
+        // The drag modelled here is what the run-up is for: without it the stop falls short.
+        QTest::newRow("the drag without the run-up") << 1.3 << 0.0 << false;
+    }
+    void theLastPassStopsOnTheAxisUnderTheSkinsDrag() {
+        QFETCH(double, shearMm);
+        QFETCH(double, runUpMm);
+        QFETCH(bool, onTheAxis);
+        SequenceParams p;
+        p.intimaRunUpMm = runUpMm;
+        Script s(p);
+        s.reachIntimaSearch();
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        // The artery's axis lies 0.4 mm across from where the search began.
+        const Eigen::Isometry3d entry = s.setpoint;
+        double lastAcrossMm = s.acrossFromMm(entry);
+        double shear = 0.0;
+        const auto imagedOffsetMm = [&] {
+            const double across = s.acrossFromMm(entry);
+            shear = std::clamp(shear + across - lastAcrossMm, -shearMm, shearMm);
+            lastAcrossMm = across;
+            return across - 0.5 * shear - 0.4;
+        };
+        s.runUntil(State::Holding, 120.0, [&] { return s.arteryFrame(imagedOffsetMm(), 0.0); });
+        QCOMPARE(s.seq.state(), State::Holding);
+        const double heldMm = imagedOffsetMm();
+        QVERIFY2(onTheAxis ? std::abs(heldMm) < 0.1 : std::abs(heldMm) > 0.3,
+                 qPrintable(QString::number(heldMm)));
+    }
+
     // Where the last pass across the artery shows no clear intima, the array is not aligned with it (the z
     // pass misled by breathing, or the neck turned since): the z pass runs again, then the last pass, and the
     // hold is aligned and on the axis. Here the artery turns 3 degrees as the last pass begins.
@@ -1105,7 +1148,8 @@ private slots:
         const double fromS = s.t;
         s.runUntil(State::Holding, 60.0, frameHere);
         QCOMPARE(s.seq.state(), State::Holding);
-        QVERIFY2(s.t - fromS < 0.5 * SequenceParams{}.stateTimeoutS,
+        // 20 s (17 s before the last pass's run-up); waiting at the peak instead ends at the state's timeout.
+        QVERIFY2(s.t - fromS < 0.75 * SequenceParams{}.stateTimeoutS,
                  qPrintable(QString::number(s.t - fromS)));
         QVERIFY2(std::abs(yawOf(s.setpoint) / kDegree - arteryYawDeg) < 0.5,
                  qPrintable(QString::number(yawOf(s.setpoint) / kDegree)));

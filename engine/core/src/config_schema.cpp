@@ -109,6 +109,9 @@ void addSequenceKeys(Schema& s) {
                  "IJV test: path length either side of a rejected IJV that is not searched again."));
     s.add(number("sequence.intima_range_mm", 2.5, 0.5, 8.0, "Intima search: y scan range either side."));
     s.add(number("sequence.intima_speed_mm_s", 2.0, 0.2, 5.0, "Intima search: y scan speed."));
+    s.add(number("sequence.intima_run_up_mm", 2.0, 0.0, 5.0,
+                 "Intima search: the last y scans, and the approach to their peak, begin this far before "
+                 "the range, so that the skin's drag has turned with the probe within it."));
     s.add(
         number("sequence.intima_range_deg", 6.0, 1.0, 15.0, "Intima search: z rotation range either side."));
     s.add(number("sequence.intima_speed_deg_s", 4.0, 0.5, 10.0, "Intima search: z rotation speed."));

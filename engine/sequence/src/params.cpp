@@ -33,6 +33,7 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.ijvExclusionMm = n("sequence.ijv_exclusion_mm");
     p.intimaRangeMm = n("sequence.intima_range_mm");
     p.intimaSpeedMmS = n("sequence.intima_speed_mm_s");
+    p.intimaRunUpMm = n("sequence.intima_run_up_mm");
     p.intimaRangeDeg = n("sequence.intima_range_deg");
     p.intimaSpeedDegS = n("sequence.intima_speed_deg_s");
     p.intimaStopFraction = n("sequence.intima_stop_fraction");

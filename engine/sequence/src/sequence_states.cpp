@@ -619,6 +619,17 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     // again (kMaxRealigns). The extra passes and the profile are our choices.
     const bool y = axis_ == Axis::Y;
     const double range = y ? params_.intimaRangeMm : params_.intimaRangeDeg * kDeg;
+    // Where each scan, and the approach to its peak, begins. The skin sticks to the probe until its shear
+    // reaches the friction limit, so where the probe turns back the image follows it by only part of its
+    // travel (the seed paper's positional hysteresis): on the virtual patient over about 2.5 mm, half a y
+    // scan's range. Over that part the chord's profile is stretched on the near side, which put the fit's
+    // top short of the axis: the holds on the lumen's widest of the hard 120's test draw stood 0.25 mm
+    // short at the median, 49 of 58 on that side. The last y scans now begin a run-up before their range and
+    // record only within it; the last y scans alone, as the first only centres the others (a run-up there
+    // too cost 5 s to the first hold at the median, and runs ended mid-search). A turn about z does not move
+    // the face across the skin. (Ours.)
+    const bool runUp = y && intimaPass_ + 1 == kIntimaPasses;
+    const double start = runUp ? -(range + params_.intimaRunUpMm) : -range;
     const double speed = y ? params_.intimaSpeedMmS : params_.intimaSpeedDegS * kDeg;
     const auto poseAt = [&](double pos) {
         return y ? translated(centre_, {0.0, pos, 0.0}) : rotated(centre_, Eigen::Vector3d::UnitZ(), pos);
@@ -651,9 +662,9 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
     switch (phase_) {
         case Phase::None:
         case Phase::ToStart:
-            sweepPos_ = std::max(-range, sweepPos_ - 2.0 * speed * dtS_);
+            sweepPos_ = std::max(start, sweepPos_ - 2.0 * speed * dtS_);
             if (moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS) &&
-                sweepPos_ <= -range) {
+                sweepPos_ <= start) {
                 sweepMax_ = 0;
                 profile_.clear();
                 followedSeen_ = 0;
@@ -664,7 +675,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
         case Phase::Sweep: {
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-            if (frameHere) {
+            if (frameHere && (!runUp || at >= -range)) {
                 profile_.add(sampleAt(at, *image_, score, lineScore, scorePos));
                 if (isFollowed(*image_)) {
                     ++followedSeen_;
@@ -778,9 +789,9 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 // Back to the start without stopping: the skin drags the tissue along with the probe, so the
                 // image lags the probe by the drag, one way on each pass. The peak was fitted moving forward;
                 // it is only where it was seen when approached moving forward again (Final).
-                sweepPos_ = std::max(-range, sweepPos_ - 2.0 * speed * dtS_);
+                sweepPos_ = std::max(start, sweepPos_ - 2.0 * speed * dtS_);
                 (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-                if (sweepPos_ <= -range) {
+                if (sweepPos_ <= start) {
                     setPhase(Phase::Final);
                 }
                 break;

@@ -38,6 +38,7 @@ struct SequenceParams {
     // Intima search (Fig. 6b) and hold
     double intimaRangeMm = 2.5;  ///< y scan: +-this about where the CCA was found
     double intimaSpeedMmS = 2.0;
+    double intimaRunUpMm = 2.0;   ///< the last y scans begin this far before the range
     double intimaRangeDeg = 6.0;  ///< z rotation scan
     double intimaSpeedDegS = 4.0;
     double intimaStopFraction = 0.8;  ///< stop on the way back at this fraction of the best score
