@@ -702,6 +702,50 @@ private slots:
         }
     }
 
+    // A hold on a distinct double line (the specular intima-media pair, which shows only on the axis): the
+    // line fading to under a third of its score at the hold's start says the plane has left the axis, where
+    // the score and the chord need not show it (a swallow or a shift moves the plane a millimetre off), and
+    // the intima search runs again. A hold placed otherwise does not watch the line.
+    void aHoldOnTheDoubleLineSearchesAgainWhenItFades_data() {
+        QTest::addColumn<double>("lineScore");  // the double line's score on the axis, as the search saw it
+        QTest::addColumn<double>("lineAfter");  // the share of it the hold sees after two seconds
+        QTest::addColumn<State>("expected");
+        QTest::newRow("the line stays") << 300.0 << 1.0 << State::Holding;
+        QTest::newRow("the line at half") << 300.0 << 0.5 << State::Holding;
+        QTest::newRow("the line at a fifth") << 300.0 << 0.2 << State::IntimaSearch;
+        QTest::newRow("held on the widest, no line") << 0.0 << 0.0 << State::Holding;
+    }
+    void aHoldOnTheDoubleLineSearchesAgainWhenItFades() {
+        QFETCH(double, lineScore);
+        QFETCH(double, lineAfter);
+        QFETCH(State, expected);
+        Script s;
+        s.reachIntimaSearch();
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        const Eigen::Isometry3d entry = s.setpoint;
+        double share = 1.0;
+        const auto frameHere = [&] {
+            const double u = s.acrossFromMm(entry) - 0.4;  // the axis 0.4 mm across from the search's start
+            const double peak = std::exp(-0.5 * (u / 0.25) * (u / 0.25));
+            ImageFeedback f = s.arteryFrame(u, peak);
+            f.doubleLineScore = static_cast<int>(share * lineScore * peak);
+            return f;
+        };
+        s.runUntil(State::Holding, 120.0, frameHere);
+        QCOMPARE(s.seq.state(), State::Holding);
+        QCOMPARE(std::string(s.seq.lastReason()).find("distinct double line") != std::string::npos,
+                 lineScore > 0.0);
+        s.runUntil(State::IntimaSearch, 2.0, frameHere);
+        QCOMPARE(s.seq.state(), State::Holding);
+        share = lineAfter;
+        s.runUntil(State::IntimaSearch, 3.0, frameHere);
+        QCOMPARE(s.seq.state(), expected);
+        if (expected == State::IntimaSearch) {
+            QVERIFY2(std::string(s.seq.lastReason()).find("the double line faded") != std::string::npos,
+                     s.seq.lastReason());
+        }
+    }
+
     // A state that runs out of time retracts, but for the intima search: the vessel under the probe showed no
     // intima to stop on, and the CCA search goes on (within the time budget). The hold has no timeout. On
     // these frames the intima search takes some 25 s, the states before it 12 s or less each.

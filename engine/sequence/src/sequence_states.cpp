@@ -70,6 +70,11 @@ constexpr double kMinScoreRise = 0.1;  // hold: the peak must stand this far abo
 // hold: the lumen's median diameter over a heartbeat below this fraction of the hold's first: the plane has
 // left the axis (to 85% about 0.53 radii off it: 2.4 mm for a 9 mm lumen, 1.9 mm for a 7 mm one)
 constexpr double kNarrowedFraction = 0.85;
+// hold on a distinct double line: its median score over a heartbeat below this fraction of the hold's first
+// says the plane has left the axis, where score and chord need not show it (hard0030 of the hard 120's test
+// draw: a swallow moved the plane 0.8 mm off, the chord widened, the score kept 90%, the line fell to a
+// fifth)
+constexpr double kLineFadedFraction = 1.0 / 3.0;
 constexpr double kSameVeinDepthMm = 2.5;  // a vessel this close in depth to a rejected vein, there, is it
 
 LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score, int lineScore = 0,
@@ -736,6 +741,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 // its top, cannot place as closely.
                 peakAt_ = *peak;
                 stopOn_ = "the lumen's widest";
+                stoppedOnLine_ = false;
                 const bool finalPass = intimaPass_ + 1 == kIntimaPasses;
                 const auto best = y && finalPass
                                       ? profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kLastPassScoreNearMm)
@@ -747,6 +753,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                     peakAt_ = *distinct;
                     scoreFloor_ = best ? best->typical : scoreFloor_;  // the score's median over the artery
                     stopOn_ = "a distinct double line";
+                    stoppedOnLine_ = true;
                 } else if (best) {
                     // Only a clear peak: where the intima does not show (an artery pitched across the
                     // image, say) the best score near the widest is speckle, anywhere within the window.
@@ -878,6 +885,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 lostFrames_ = 0;
                 heldFrames_ = 0;
                 holdDiameterMm_.reset();
+                holdLineScore_.reset();
                 if (!firstHoldS_) {
                     firstHoldS_ = in.tS;
                 }
@@ -909,8 +917,10 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     // against the hold's first.
     bool narrowed = false;
     bool moved = false;
+    bool faded = false;
     if (seen) {
         heldDiameter_[heldFrames_ % heldDiameter_.size()] = image_->diameterMm;
+        heldLine_[heldFrames_ % heldLine_.size()] = image_->doubleLineScore;
         heldDepth_[heldFrames_ % heldDepth_.size()] = image_->depthMm;
         ++heldFrames_;
         if (heldFrames_ >= heldDiameter_.size()) {
@@ -919,6 +929,15 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
                 holdDiameterMm_ = now;
             }
             narrowed = now < kNarrowedFraction * *holdDiameterMm_;
+        }
+        // Ours too: held on a distinct double line (the specular intima-media pair, which shows only on the
+        // axis), the line fading says the plane left the axis.
+        if (stoppedOnLine_ && heldFrames_ >= heldLine_.size()) {
+            const double now = median(heldLine_, heldLine_.size());
+            if (!holdLineScore_) {
+                holdLineScore_ = now;
+            }
+            faded = *holdLineScore_ > 0.0 && now < kLineFadedFraction * *holdLineScore_;
         }
         // Also ours: the patient moved (a head turn, a shift along the neck over an artery at an angle to
         // it) when the lumen's depth in the image moves within a second while the probe rides the breath;
@@ -938,9 +957,10 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
         anglesTried_ = 0;
         beginCcaSearch(in.tS, false);
         scanBack_ = true;
-    } else if (lowFrames_ >= params_.holdLowFrames || narrowed || moved) {
+    } else if (lowFrames_ >= params_.holdLowFrames || narrowed || moved || faded) {
         beginIntimaSearch(in.tS, narrowed ? "the lumen narrowed"
                                  : moved  ? "the artery moved in the image"
+                                 : faded  ? "the double line faded"
                                           : nullptr);
     }
 }

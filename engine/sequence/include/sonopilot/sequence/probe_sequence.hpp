@@ -270,6 +270,9 @@ private:
     std::size_t heldFrames_ = 0;  ///< frames of the followed lumen in this hold: both rings' writes
     std::array<double, 16> heldDiameter_{};  ///< the lumen's diameter of the frames held (a ring)
     std::optional<double> holdDiameterMm_;   ///< its median over the hold's first frames
+    std::array<double, 16> heldLine_{};      ///< the double line's score of the frames held (a ring)
+    std::optional<double> holdLineScore_;    ///< its median over the hold's first frames
+    bool stoppedOnLine_ = false;             ///< the last pass stopped on a distinct double line
     std::array<double, 26> heldDepth_{};     ///< the lumen's depth in the frames held (a ring)
     /// The median depth of the ring's newest frames less that of its oldest (a full ring), mm.
     [[nodiscard]] double heldDepthShiftMm() const;
