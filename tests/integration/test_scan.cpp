@@ -295,18 +295,24 @@ private slots:
         // On the steady clock with the control loop and the analysis on their own threads: started, on the
         // skin, then the operator's Stop after 4 s: a retract, with the real latency measured. On a loaded
         // 2-core machine the control thread can miss its 20 ms command-gap watchdog, and the limiter's
-        // refusal then retracts the probe as a fault; either way the run must end lifted off, never carry on.
+        // refusal then retracts the probe as a fault; or it can miss more than its limit of deadlines in a
+        // row (a CI run with the other tests beside it: 12 in a row, 2 s in), and the loop's overrun watchdog
+        // quick-stops the drives where they are. Either way the run must end in a safe state, never carry on.
+        auto sink = std::make_shared<CollectingSink>();
+        const log::ScopedSink scoped(log::global(), sink);
         runtime::ScanOptions options;
         options.realtime = true;
         options.stopAfterS = 4.0;
         const runtime::ScanReport r = runtime::runScan(typicalSubject(), withRobot("canopen-sim"), options);
+        log::global().flush();
         qInfo("real time: %s (%s), latency p50 %.1f ms, p99 %.1f ms, %llu limiter rejections",
               r.outcome.c_str(), r.reason.c_str(), r.latency.quantile(0.5), r.latency.quantile(0.99),
               static_cast<unsigned long long>(r.limiterRejections));
         QVERIFY(r.outcome == "stopped" || r.outcome == "faulted");
         const auto states = visited(r);
-        QVERIFY2(states.size() >= 3 && states[0] == "contact" &&
-                     std::find(states.begin(), states.end(), "retracting") != states.end(),
+        const bool retracted = std::find(states.begin(), states.end(), "retracting") != states.end();
+        const bool overrunStopped = r.outcome == "faulted" && sink->contains("control loop missed");
+        QVERIFY2(states.size() >= 2 && states[0] == "contact" && (retracted || overrunStopped),
                  qPrintable(QString::fromStdString(r.toJson()["states"].dump())));
         QVERIFY(r.wallTimeS < 15.0);
         QVERIFY(r.latency.count() > 20);
