@@ -176,6 +176,40 @@ private slots:
         QCOMPARE(ids.size(), 200U);
     }
 
+    // A distance along the skin from the point over the CCA, as probeOverCca's lateral offset across the
+    // patient frame: the same on a near-flat neck, shorter round a small neck's side, the side itself past
+    // it; and the skin point it gives lies that far along the skin.
+    void aDistanceAlongTheSkinIsOffsetAcross_data() {
+        QTest::addColumn<double>("neckRadiusMm");
+        QTest::addColumn<double>("ccaLateralMm");
+        QTest::addColumn<double>("alongMm");
+        QTest::addColumn<double>("acrossMm");
+        QTest::newRow("a near-flat neck") << 5000.0 << 20.0 << 15.0 << 15.0;
+        QTest::newRow("round a small neck's side") << 46.15 << 35.28 << 10.0 << 5.57;
+        QTest::newRow("past the side") << 46.0 << 40.0 << 30.0 << 6.0;
+    }
+    void aDistanceAlongTheSkinIsOffsetAcross() {
+        QFETCH(double, neckRadiusMm);
+        QFETCH(double, ccaLateralMm);
+        QFETCH(double, alongMm);
+        QFETCH(double, acrossMm);
+        Subject s;
+        s.neckRadiusMm = neckRadiusMm;
+        s.ccaLateralMm = ccaLateralMm;
+        const double across = lateralOffsetAlongSkinMm(s, alongMm);
+        QVERIFY2(std::abs(across - acrossMm) < 0.01, qPrintable(QString::number(across)));
+        // The arc between the two skin points (the probe's face just on the skin) along the neck's circle.
+        const Eigen::Vector3d a = probeOverCca(s, 0.0, 0.0).patientFromProbe.translation();
+        const Eigen::Vector3d b = probeOverCca(s, across, 0.0).patientFromProbe.translation();
+        const Eigen::Vector3d axis(0.0, 0.0, -neckRadiusMm);
+        const double arc =
+            neckRadiusMm *
+            std::acos(std::clamp((a - axis).normalized().dot((b - axis).normalized()), -1.0, 1.0));
+        const double sideArc =
+            neckRadiusMm * (0.5 * 3.14159265358979323846 - std::asin(ccaLateralMm / neckRadiusMm));
+        QVERIFY2(std::abs(arc - std::min(alongMm, sideArc)) < 0.01, qPrintable(QString::number(arc)));
+    }
+
     void hardCohortsHaveTheirTailsAndConfounders() {
         const auto hard = drawCohort(200, 5, true);
         int confounded = 0;

@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <numbers>
 #include <thread>
 
 #include "sonopilot/core/config.hpp"
@@ -111,15 +110,6 @@ double lastEventS(const sim::Subject& s) {
     return last;
 }
 
-// The lateral offset across the patient frame (x) of a point a distance along the skin, away from the
-// midline, from the skin point over the CCA. On a flat neck the two agree; round a small neck's side they do
-// not: 10 mm along the skin of hard0054 (seed 1, the artery 50 degrees round a 46 mm neck) is 5.5 mm across.
-double lateralAcrossMm(const sim::Subject& s, double alongSkinMm) {
-    const double r = s.neckRadiusMm;
-    const double at = std::asin(std::clamp(s.ccaLateralMm / r, -1.0, 1.0));
-    return r * std::sin(std::min(at + alongSkinMm / r, 0.5 * std::numbers::pi)) - s.ccaLateralMm;
-}
-
 // Where the operator sets the probe for Start: the default placement (15 mm lateral, 12 mm above the skin),
 // or, where that pose lies outside the robot's limits (a small or turned neck tilts the skin's normal there
 // beyond the tilt cone), the nearest one within the seed paper's ranges (10-20 mm lateral, 5-20 mm above)
@@ -137,7 +127,7 @@ sim::Placement startPlacement(const sim::Subject& subject, const motion::Geometr
         for (const double lateral : kLateralsMm) {
             for (const double height : kHeightsMm) {
                 sim::Placement p = preferred;
-                p.startLateralMm = alongSkin ? lateralAcrossMm(subject, lateral) : lateral;
+                p.startLateralMm = alongSkin ? sim::lateralOffsetAlongSkinMm(subject, lateral) : lateral;
                 p.startHeightMm = height;
                 const sim::VirtualPatient patient(subject, geometry, p);
                 if (!check.reset(patient.inBase(sim::probeOverCca(subject, p.startLateralMm, height)), 0.0)) {

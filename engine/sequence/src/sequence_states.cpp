@@ -102,6 +102,17 @@ T median(std::array<T, N> v, std::size_t n) {
     return n % 2 == 1 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
 }
 
+// A hold's check: the median of a full ring of the frames held below `fraction` of the first full ring's
+// (`first`, taken now where it is unset).
+template <std::size_t N>
+bool fellBelowFirst(const std::array<double, N>& ring, std::optional<double>& first, double fraction) {
+    const double now = median(ring, N);
+    if (!first) {
+        first = now;
+    }
+    return now < fraction * *first;
+}
+
 // Search angles about the beam: 0, +step, -step, +2 step, -2 step, ...
 double yawFor(int index, double stepDeg) {
     const int k = (index + 1) / 2;
@@ -923,22 +934,12 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
         heldLine_[heldFrames_ % heldLine_.size()] = image_->doubleLineScore;
         heldDepth_[heldFrames_ % heldDepth_.size()] = image_->depthMm;
         ++heldFrames_;
-        if (heldFrames_ >= heldDiameter_.size()) {
-            const double now = median(heldDiameter_, heldDiameter_.size());
-            if (!holdDiameterMm_) {
-                holdDiameterMm_ = now;
-            }
-            narrowed = now < kNarrowedFraction * *holdDiameterMm_;
-        }
+        narrowed = heldFrames_ >= heldDiameter_.size() &&
+                   fellBelowFirst(heldDiameter_, holdDiameterMm_, kNarrowedFraction);
         // Ours too: held on a distinct double line (the specular intima-media pair, which shows only on the
         // axis), the line fading says the plane left the axis.
-        if (stoppedOnLine_ && heldFrames_ >= heldLine_.size()) {
-            const double now = median(heldLine_, heldLine_.size());
-            if (!holdLineScore_) {
-                holdLineScore_ = now;
-            }
-            faded = *holdLineScore_ > 0.0 && now < kLineFadedFraction * *holdLineScore_;
-        }
+        faded = stoppedOnLine_ && heldFrames_ >= heldLine_.size() &&
+                fellBelowFirst(heldLine_, holdLineScore_, kLineFadedFraction);
         // Also ours: the patient moved (a head turn, a shift along the neck over an artery at an angle to
         // it) when the lumen's depth in the image moves within a second while the probe rides the breath;
         // the plane can then lie a millimetre off the axis with score and width unchanged. Medians of the

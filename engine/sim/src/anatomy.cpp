@@ -138,6 +138,12 @@ ProbePose probeOverCca(const Subject& s, double lateralOffsetMm, double heightMm
                                 tilt * 180.0 / kPi, 0.0);
 }
 
+double lateralOffsetAlongSkinMm(const Subject& s, double alongSkinMm) {
+    const double r = s.neckRadiusMm;
+    const double at = std::asin(std::clamp(s.ccaLateralMm / r, -1.0, 1.0));
+    return r * std::sin(std::min(at + alongSkinMm / r, 0.5 * kPi)) - s.ccaLateralMm;
+}
+
 Anatomy anatomyAt(const Subject& s, double tS, double indentationMm) {
     Anatomy a;
     const double r = s.neckRadiusMm;

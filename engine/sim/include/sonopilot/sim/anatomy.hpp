@@ -69,6 +69,11 @@ struct Anatomy {
 /// The probe over the CCA's start position, normal to the skin, its array along the neck: `lateralOffsetMm`
 /// from the artery (positive away from the midline), `heightMm` above the skin (negative: pressed in).
 [[nodiscard]] ProbePose probeOverCca(const Subject& s, double lateralOffsetMm, double heightMm);
+/// The `lateralOffsetMm` of probeOverCca (across the patient frame, x) of the skin point `alongSkinMm` from
+/// the one over the CCA, along the skin away from the midline. On a flat neck the two agree; round a small
+/// neck's side they do not (10 mm along the skin, the artery 50 degrees round a 46 mm neck, is 5.6 mm
+/// across). Past the neck's side: its side.
+[[nodiscard]] double lateralOffsetAlongSkinMm(const Subject& s, double alongSkinMm);
 
 /// The trachea: an air-filled tube along the neck at the midline, inside a cartilage wall
 /// (Anatomy::tracheaWallMm). Its centre lies tracheaCentreDepthMm below the skin at the midline.
