@@ -702,6 +702,55 @@ private slots:
         }
     }
 
+    // Held, the tissue slides along the array (the image's speckle against the frame before): a swallow moves
+    // the neck along itself by 5-10 mm within a second, which carries an artery at an angle to the neck
+    // across the image plane with the lumen's depth, width and score unchanged, and the search across the
+    // artery runs again. A small slide, a slow drift, or the check turned off (sequence.hold_slid_mm = 0)
+    // holds on.
+    void theHoldSearchesAgainWhenTheTissueSlides_data() {
+        QTest::addColumn<double>("slideMm");  // along the array, smoothly...
+        QTest::addColumn<double>("overS");    // ...over this time
+        QTest::addColumn<double>("slidMm");   // sequence.hold_slid_mm
+        QTest::addColumn<State>("expected");
+        const double slid = SequenceParams{}.holdSlidMm;
+        QTest::newRow("a swallow: 6 mm in 0.5 s") << 6.0 << 0.5 << slid << State::IntimaSearch;
+        QTest::newRow("6 mm back in 0.5 s") << -6.0 << 0.5 << slid << State::IntimaSearch;
+        QTest::newRow("1.5 mm in 0.5 s") << 1.5 << 0.5 << slid << State::Holding;
+        QTest::newRow("6 mm drifting over 10 s") << 6.0 << 10.0 << slid << State::Holding;
+        QTest::newRow("6 mm in 0.5 s, the check off") << 6.0 << 0.5 << 0.0 << State::Holding;
+    }
+    void theHoldSearchesAgainWhenTheTissueSlides() {
+        QFETCH(double, slideMm);
+        QFETCH(double, overS);
+        QFETCH(double, slidMm);
+        QFETCH(State, expected);
+        SequenceParams p;
+        p.holdSlidMm = slidMm;
+        Script s(p);
+        s.reachHolding();
+        QCOMPARE(s.seq.state(), State::Holding);
+        double fromS = 1e9;
+        double eased = 0.0;  // the share of the slide done by the frame before
+        const auto frame = [&] {
+            ImageFeedback f = s.arteryFrame(0.0, 1.0);
+            const double k = std::clamp((s.t - fromS) / overS, 0.0, 1.0);
+            const double now = k * k * (3.0 - 2.0 * k);
+            f.tissueAlongMm = slideMm * (now - eased);
+            eased = now;
+            return f;
+        };
+        s.runUntil(State::IntimaSearch, 2.0, frame);
+        QCOMPARE(s.seq.state(), State::Holding);
+        fromS = s.t;
+        s.runUntil(State::IntimaSearch, overS + 2.0, frame);
+        QCOMPARE(s.seq.state(), expected);
+        if (expected == State::IntimaSearch) {
+            QVERIFY2(
+                std::string(s.seq.lastReason()).find("the tissue slid along the array") != std::string::npos,
+                s.seq.lastReason());
+        }
+    }
+
     // A hold on a distinct double line (the specular intima-media pair, which shows only on the axis): the
     // line fading to under a third of its score at the hold's start says the plane has left the axis, where
     // the score and the chord need not show it (a swallow or a shift moves the plane a millimetre off), and

@@ -14,6 +14,7 @@
 #include "sonopilot/sim/point_spread.hpp"
 #include "sonopilot/sim/ultrasound_source.hpp"
 #include "sonopilot/ultrasound/analyzer.hpp"
+#include "sonopilot/ultrasound/tissue_motion.hpp"
 
 using namespace sonopilot;
 using namespace sonopilot::sim;
@@ -534,6 +535,34 @@ private slots:
         Subject other = s;
         other.seed = s.seed + 1;
         QVERIFY(cv::norm(a, two.render(other, pose, 2.5).grey, cv::NORM_L1) > 0.0);
+    }
+
+    // The speckle lies in the tissue: where the neck moves (a swallow slides it along itself) the image's
+    // speckle moves with it, by as much as the vessels do, against a probe held still. Measured with the
+    // analysis' own tissue-motion estimate; with the speckle laid out in the patient frame instead it stayed
+    // where it was (0.0 mm) while the vessels moved.
+    void theSpeckleMovesWithTheNeck_data() {
+        QTest::addColumn<double>("alongNeckMm");  // the event's translation along the neck (the array)
+        QTest::newRow("still") << 0.0;
+        QTest::newRow("1 mm along the neck") << 1.0;
+        QTest::newRow("1.5 mm back along it") << -1.5;
+        QTest::newRow("3 mm along it") << 3.0;
+    }
+    void theSpeckleMovesWithTheNeck() {
+        QFETCH(double, alongNeckMm);
+        Subject s;
+        s.motion.events.push_back({.tS = 1.0, .translationMm = {0.0, alongNeckMm, 0.0}, .rotationDeg = {}});
+        const auto pose = probeOverCca(s, 1.0, -1.0);
+        BModeRenderer renderer;
+        ultrasound::TissueMotion motion;
+        const auto& before = renderer.render(s, pose, 0.5);
+        QVERIFY(!motion.update(before.grey, before.imageArea, spacing()));
+        const auto& after = renderer.render(s, pose, 2.0);
+        const auto shift = motion.update(after.grey, after.imageArea, spacing());
+        QVERIFY(shift && shift->alongMm && shift->depthMm);
+        QVERIFY2(std::abs(*shift->alongMm - alongNeckMm) < 0.1 + 0.1 * std::abs(alongNeckMm) &&
+                     std::abs(*shift->depthMm) < 0.1,
+                 qPrintable(QString("%1 mm along, %2 down").arg(*shift->alongMm).arg(*shift->depthMm)));
     }
 
     // Over a drawn cohort, a probe laid on the skin over the artery shows a CCA the detector finds, with its

@@ -5,9 +5,11 @@
 #include <QtTest>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "sonopilot/ultrasound/analyzer.hpp"
 #include "sonopilot/ultrasound/partial_cca.hpp"
+#include "sonopilot/ultrasound/tissue_motion.hpp"
 #include "support/synthetic_bmode.hpp"
 
 using namespace sonopilot;
@@ -440,6 +442,59 @@ private slots:
         QVERIFY(std::abs(*compressibility(a, a)) < 1e-9);
         CcaResult none;
         QVERIFY(!compressibility(a, none).has_value());
+    }
+
+    // The tissue's motion from one frame to the next: a speckle field moved by a known shift (sub-pixel, by
+    // interpolation) is measured to within half a pixel, over the part of the image area both frames
+    // show; another field altogether is no match, and a reset forgets the frame before.
+    void tissueMotionMeasuresTheShift_data() {
+        QTest::addColumn<double>("alongPx");
+        QTest::addColumn<double>("downPx");
+        QTest::addColumn<int>("bottomRows");  // the second frame's image area ends this many rows higher
+        QTest::addColumn<bool>("sameField");
+        QTest::newRow("still") << 0.0 << 0.0 << 0 << true;
+        QTest::newRow("6 px along") << 6.0 << 0.0 << 0 << true;
+        QTest::newRow("10.5 px back, 2 down") << -10.5 << 2.0 << 0 << true;
+        QTest::newRow("4 px along, the area's bottom higher") << 4.0 << 0.0 << 60 << true;
+        QTest::newRow("another field") << 0.0 << 0.0 << 0 << false;
+    }
+    void tissueMotionMeasuresTheShift() {
+        QFETCH(double, alongPx);
+        QFETCH(double, downPx);
+        QFETCH(int, bottomRows);
+        QFETCH(bool, sameField);
+        const auto speckle = [](int seed) {
+            cv::Mat field(480, 640, CV_32F);
+            cv::theRNG().state = static_cast<std::uint64_t>(seed);
+            cv::randn(field, 0.0, 1.0);
+            cv::GaussianBlur(field, field, cv::Size(), 2.0);
+            cv::Mat grey;
+            cv::normalize(field, field, 0.0, 255.0, cv::NORM_MINMAX);
+            field.convertTo(grey, CV_8U);
+            return grey;
+        };
+        const cv::Mat first = speckle(1);
+        cv::Mat second;
+        const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1.0, 0.0, alongPx, 0.0, 1.0, downPx);
+        cv::warpAffine(sameField ? first : speckle(2), second, shift, first.size(), cv::INTER_LINEAR,
+                       cv::BORDER_REFLECT);
+        const cv::Rect area(80, 0, 480, 480);
+        const cv::Rect shorter(80, 0, 480, 480 - bottomRows);
+        constexpr double kSpacingMm = 0.08;
+        TissueMotion motion;
+        QVERIFY(!motion.update(first, area, kSpacingMm));
+        const auto measured = motion.update(second, shorter, kSpacingMm);
+        if (!sameField) {
+            QVERIFY(!measured);
+            return;
+        }
+        QVERIFY(measured && measured->alongMm && measured->depthMm);
+        QVERIFY2(std::abs(measured->alongPx - alongPx) < 0.5 && std::abs(measured->depthPx - downPx) < 0.5,
+                 qPrintable(QString("%1, %2 px").arg(measured->alongPx).arg(measured->depthPx)));
+        QVERIFY(std::abs(*measured->alongMm - measured->alongPx * kSpacingMm) < 1e-9);
+        motion.reset();
+        QVERIFY(!motion.update(second, shorter, kSpacingMm));
+        QVERIFY(!motion.update(second, shorter, std::nullopt)->alongMm);  // no spacing, no millimetres
     }
 };
 

@@ -134,6 +134,11 @@ void addSequenceKeys(Schema& s) {
                  "Hold: the followed lumen's depth in the image moving this far within a second says the "
                  "patient moved (a head turn, a shift): the intima search runs again (our addition; 0: "
                  "off)."));
+    s.add(number("sequence.hold_slid_mm", 2.0, 0.0, 20.0,
+                 "Hold: the tissue sliding this far along the array within a second (the image's speckle "
+                 "against the frame before) says the neck moved along itself (a swallow), which carries an "
+                 "artery at an angle to the neck across the image plane: the intima search runs again (our "
+                 "addition; 0: off)."));
     s.add(number("sequence.max_result_age_ms", 250.0, 20.0, 2000.0,
                  "Analysis results older than this (frame to use) are not used."));
     s.add(number("sequence.stream_timeout_ms", 500.0, 50.0, 10000.0,

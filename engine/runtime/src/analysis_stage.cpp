@@ -119,6 +119,7 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
                      static_cast<unsigned long long>(corrupt_));
         }
         analyzer_.resetStream();
+        motion_.reset();
         last_ = nullptr;
         return sequence::feedbackFrom(ultrasound::FrameAnalysis{}, none, frame.frame.index, frame.frame.tS,
                                       analysedS, cue);
@@ -126,6 +127,7 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
     const ultrasound::FrameAnalysis& a = analyzer_.analyze(frame.frame.grey, spacingMm);
     last_ = &a;
     if (!a.ok) {
+        motion_.reset();
         ++corrupt_;
         if (corrupt_ % 100 == 1) {
             kLog.log(log::Level::Warn, "B-mode frame %llu cannot be analysed: %s",
@@ -133,7 +135,16 @@ sequence::ImageFeedback AnalysisStage::process(const devices::ReadResult& frame,
         }
         return sequence::feedbackFrom(a, none, frame.frame.index, frame.frame.tS, analysedS, cue);
     }
-    return sequence::feedbackFrom(a, tracker_.update(a), frame.frame.index, frame.frame.tS, analysedS, cue);
+    sequence::ImageFeedback feedback =
+        sequence::feedbackFrom(a, tracker_.update(a), frame.frame.index, frame.frame.tS, analysedS, cue);
+    if (!cue.slideWanted) {
+        motion_.reset();
+        return feedback;
+    }
+    const auto shift = motion_.update(frame.frame.grey, a.area.rect,
+                                      a.spacingKnown ? std::optional(a.spacingMm) : std::nullopt);
+    feedback.tissueAlongMm = shift ? shift->alongMm : std::nullopt;
+    return feedback;
 }
 
 }  // namespace sonopilot::runtime

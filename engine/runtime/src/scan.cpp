@@ -74,6 +74,8 @@ public:
                                    {"double_line", f.doubleLineScore},
                                    {"chord_curvature", f.chordCurvature.value_or(0.0)},
                                    {"depth_mm", f.depthMm},
+                                   {"tissue_along_mm", f.tissueAlongMm ? nlohmann::json(*f.tissueAlongMm)
+                                                                       : nlohmann::json(nullptr)},
                                    {"followed_depth_mm", f.followedDiameterMm ? f.followedDepthMm : -1.0},
                                    {"contact", f.tissueVisible},
                                    {"true_plane_offset_mm", std::abs(axisAcrossMm)},

@@ -73,8 +73,9 @@ sequence::AnalysisCue SequencePilot::cue() const noexcept {
     if (const double depth = imagingDepthMm_.load(std::memory_order_relaxed); depth >= 0.0) {
         c.imagingDepthMm = depth;
     }
-    c.intimaWanted =
-        sequence::readsIntima(static_cast<sequence::State>(state_.load(std::memory_order_relaxed)));
+    const auto state = static_cast<sequence::State>(state_.load(std::memory_order_relaxed));
+    c.intimaWanted = sequence::readsIntima(state);
+    c.slideWanted = state == sequence::State::Holding;
     return c;
 }
 

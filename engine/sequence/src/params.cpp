@@ -43,6 +43,7 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.lostCcaFrames = i("sequence.lost_cca_frames");
     p.breathFollowGainMmSPerN = n("sequence.breath_follow_gain_mm_s_per_n");
     p.holdMovedDepthMm = n("sequence.hold_moved_depth_mm");
+    p.holdSlidMm = n("sequence.hold_slid_mm");
     p.maxResultAgeS = n("sequence.max_result_age_ms") / 1000.0;
     p.streamTimeoutS = n("sequence.stream_timeout_ms") / 1000.0;
     p.stateTimeoutS = n("sequence.state_timeout_s");

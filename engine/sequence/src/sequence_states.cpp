@@ -895,6 +895,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 lowFrames_ = 0;
                 lostFrames_ = 0;
                 heldFrames_ = 0;
+                heldSlides_ = 0;
                 holdDiameterMm_.reset();
                 holdLineScore_.reset();
                 if (!firstHoldS_) {
@@ -919,6 +920,10 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     // under the probe at another depth, and holding on it would be holding on the wrong vessel.
     const bool seen = isFollowed(*image_);
     lostFrames_ = seen ? 0 : lostFrames_ + 1;
+    if (image_->tissueAlongMm) {
+        heldSlideMm_[heldSlides_ % heldSlideMm_.size()] = *image_->tissueAlongMm;
+        heldSlideS_[heldSlides_++ % heldSlideS_.size()] = image_->frameS;
+    }
     if (seen && image_->chordCurvature) {
         heldCurvature_[heldCurvatureWrites_++ % heldCurvature_.size()] = *image_->chordCurvature;
     }
@@ -947,6 +952,12 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
         moved = params_.holdMovedDepthMm > 0.0 && heldFrames_ >= heldDepth_.size() &&
                 std::abs(heldDepthShiftMm()) > params_.holdMovedDepthMm;
     }
+    // Ours as well: the tissue sliding along the array, the speckle against the frame before (a swallow
+    // moves the neck along itself by 5-10 mm within a second). Over an artery at an angle to the neck that
+    // carries the axis across the plane by the slide times the angle's sine (hard0034 and hard0105 of the
+    // hard 120, 10 degrees: 0.7-0.9 mm off the axis on every draw), with the lumen's depth, width and score
+    // unchanged. The probe stands still here, so the image's slide is the patient's.
+    const bool slid = params_.holdSlidMm > 0.0 && std::abs(heldSlideMm(image_->frameS)) > params_.holdSlidMm;
     // The paper's rule, hold while the score stays at or above half its maximum, on the score above its
     // floor: our score does not fall to nothing where the intima does not show (the far wall's plain echo
     // still scores; the last pass's median, mostly off the axis, is that floor), and half the raw maximum
@@ -958,12 +969,22 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
         anglesTried_ = 0;
         beginCcaSearch(in.tS, false);
         scanBack_ = true;
-    } else if (lowFrames_ >= params_.holdLowFrames || narrowed || moved || faded) {
+    } else if (lowFrames_ >= params_.holdLowFrames || narrowed || moved || faded || slid) {
         beginIntimaSearch(in.tS, narrowed ? "the lumen narrowed"
                                  : moved  ? "the artery moved in the image"
                                  : faded  ? "the double line faded"
+                                 : slid   ? "the tissue slid along the array"
                                           : nullptr);
     }
+}
+
+double ProbeSequence::heldSlideMm(double nowS) const {
+    constexpr double kWindowS = 1.0;
+    double sum = 0.0;
+    for (std::size_t i = 0; i < std::min(heldSlides_, heldSlideMm_.size()); ++i) {
+        sum += nowS - heldSlideS_[i] < kWindowS ? heldSlideMm_[i] : 0.0;
+    }
+    return sum;
 }
 
 double ProbeSequence::heldDepthShiftMm() const {

@@ -549,6 +549,11 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
     const std::size_t gaps = a.gaps.size();  // at most kMaxConfounders: the subject file is checked
     std::array<Boundary, 2 * kRegions> boundaries{};
     const double invCell = 1.0 / kScattererCellMm;
+    // The scatterers sit in the tissue: their cells are laid out in the neck at rest, so that the speckle
+    // moves with the neck's motion (breathing, a head turn, a swallow) as the vessels do.
+    const Eigen::Isometry3d restFromPatient = neckMotionAt(s, tS).inverse();
+    const Eigen::Vector3d restX = restFromPatient.linear() * xAxis;
+    const Eigen::Vector3d restZ = restFromPatient.linear() * zAxis;
     const auto seed = static_cast<std::uint32_t>(mix(s.seed + 0x5EEDULL));
     const float diffuse = diffuseScale_;  // the tissue's echogenicity at the transmit frequency
 
@@ -720,9 +725,10 @@ const RenderedFrame& BModeRenderer::render(const Subject& s, const ProbePose& po
         // echo the line's: the field between the lines is the one a line on every column gave, to the
         // blur's second order, and it moves with the tissue as that did (with only the line's own columns,
         // speckle decorrelated as the probe slid by a pixel; test_sim_bmode compares the two).
-        const std::array<double, 3> cellStep{zAxis.x() * invCell, zAxis.y() * invCell, zAxis.z() * invCell};
+        const std::array<double, 3> cellStep{restZ.x() * invCell, restZ.y() * invCell, restZ.z() * invCell};
+        const Eigen::Vector3d restFace = restFromPatient * face;
         const auto cellOrigin = [&](int column) {
-            const Eigen::Vector3d at = face + xAxis * (column * dx);
+            const Eigen::Vector3d at = restFace + restX * (column * dx);
             return std::array<double, 3>{at.x() * invCell + kCellOffset, at.y() * invCell + kCellOffset,
                                          at.z() * invCell + kCellOffset};
         };

@@ -4,7 +4,8 @@
 // partial-CCA locus tracker, which restarts whenever the sequence starts a new scan (its scan epoch). It
 // follows the vessel the sequence has identified (the cue's depth). Once the probe is on the skin it sets the
 // scanner's gain and TGC, and where the tissue at the artery's depths stays at the noise its transmit
-// frequency (ultrasound::AutoGain), where the source takes them.
+// frequency (ultrasound::AutoGain), where the source takes them. While the sequence holds it measures the
+// tissue's slide along the array from each frame to the next (ultrasound::TissueMotion).
 
 #include <cstdint>
 #include <optional>
@@ -15,6 +16,7 @@
 #include "sonopilot/ultrasound/analyzer.hpp"
 #include "sonopilot/ultrasound/auto_gain.hpp"
 #include "sonopilot/ultrasound/partial_cca.hpp"
+#include "sonopilot/ultrasound/tissue_motion.hpp"
 
 namespace sonopilot::runtime {
 
@@ -39,6 +41,7 @@ private:
     ultrasound::BModeAnalyzer analyzer_;
     ultrasound::PartialCcaTracker tracker_;
     ultrasound::AutoGain gain_;
+    ultrasound::TissueMotion motion_;
     std::uint32_t epoch_ = 0;
     const ultrasound::FrameAnalysis* last_ = nullptr;
     std::uint64_t corrupt_ = 0;

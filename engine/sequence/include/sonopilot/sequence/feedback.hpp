@@ -24,6 +24,9 @@ struct AnalysisCue {
     /// The sequence's state reads the intima score (readsIntima): the analysis finds the far wall's layers
     /// only then.
     bool intimaWanted = true;
+    /// The sequence holds: the analysis measures the tissue's slide along the array (a phase correlation of
+    /// each frame against the one before, some milliseconds a frame) only then.
+    bool slideWanted = false;
 };
 
 struct ImageFeedback {
@@ -57,6 +60,9 @@ struct ImageFeedback {
     bool followedIsVessel = false;  ///< that band is the vessel this frame shows
     bool partialCca = false;        ///< a wide locus of a small dark zone during this scan
     std::uint32_t scanEpoch = 0;    ///< the scan the partial-CCA locus belongs to
+    /// How far the tissue moved along the array (probe x) since the stream's previous frame
+    /// (ultrasound::TissueMotion); none where it could not be measured.
+    std::optional<double> tissueAlongMm;
 };
 
 /// Condenses one analysis. `spacingMm` is the working spacing of the analysis.

@@ -276,6 +276,11 @@ private:
     std::array<double, 26> heldDepth_{};     ///< the lumen's depth in the frames held (a ring)
     /// The median depth of the ring's newest frames less that of its oldest (a full ring), mm.
     [[nodiscard]] double heldDepthShiftMm() const;
+    std::array<double, 64> heldSlideMm_{};  ///< the tissue's slide along the array, frame to frame (a ring)
+    std::array<double, 64> heldSlideS_{};   ///< and when each of those frames was taken
+    std::size_t heldSlides_ = 0;            ///< the ring's writes in this hold
+    /// The tissue's slide along the array over the hold's frames of the last second, mm.
+    [[nodiscard]] double heldSlideMm(double nowS) const;
     int lowFrames_ = 0;
     int lostFrames_ = 0;
     std::optional<double> firstHoldS_;
