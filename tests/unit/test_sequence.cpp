@@ -405,30 +405,39 @@ private slots:
     }
 
     // The analysis finds the intima only where the sequence reads it: not in the searches before the
-    // intima search, in every other state (the operator's, and the ends of a run, report it).
-    void theIntimaIsReadOutsideTheVesselSearchesOnly_data() {
+    // intima search, in every other state (the operator's, and the ends of a run, report it). It measures
+    // the tissue's slide along the array only while holding, where the probe stands still.
+    void theAnalysisMeasuresWhatTheStateReads_data() {
         QTest::addColumn<int>("state");
-        QTest::addColumn<bool>("reads");
-        const std::array<std::pair<State, bool>, 12> states{{{State::Idle, true},
-                                                             {State::Contact, false},
-                                                             {State::SurfacePath, false},
-                                                             {State::CcaSearch, false},
-                                                             {State::IjvTest, false},
-                                                             {State::IntimaSearch, true},
-                                                             {State::Holding, true},
-                                                             {State::Paused, true},
-                                                             {State::Manual, true},
-                                                             {State::Retracting, true},
-                                                             {State::Stopped, true},
-                                                             {State::Faulted, true}}};
-        for (const auto& [state, reads] : states) {
-            QTest::newRow(stateName(state)) << static_cast<int>(state) << reads;
+        QTest::addColumn<bool>("intima");
+        QTest::addColumn<bool>("slide");
+        struct Reads {
+            State state;
+            bool intima;
+            bool slide;
+        };
+        const std::array<Reads, 12> states{{{State::Idle, true, false},
+                                            {State::Contact, false, false},
+                                            {State::SurfacePath, false, false},
+                                            {State::CcaSearch, false, false},
+                                            {State::IjvTest, false, false},
+                                            {State::IntimaSearch, true, false},
+                                            {State::Holding, true, true},
+                                            {State::Paused, true, false},
+                                            {State::Manual, true, false},
+                                            {State::Retracting, true, false},
+                                            {State::Stopped, true, false},
+                                            {State::Faulted, true, false}}};
+        for (const auto& r : states) {
+            QTest::newRow(stateName(r.state)) << static_cast<int>(r.state) << r.intima << r.slide;
         }
     }
-    void theIntimaIsReadOutsideTheVesselSearchesOnly() {
+    void theAnalysisMeasuresWhatTheStateReads() {
         QFETCH(int, state);
-        QFETCH(bool, reads);
-        QCOMPARE(readsIntima(static_cast<State>(state)), reads);
+        QFETCH(bool, intima);
+        QFETCH(bool, slide);
+        QCOMPARE(readsIntima(static_cast<State>(state)), intima);
+        QCOMPARE(readsTissueSlide(static_cast<State>(state)), slide);
     }
 
     // An angle's scan without the CCA: the next scan says whether a partial CCA was seen, and the scanner is

@@ -75,7 +75,7 @@ sequence::AnalysisCue SequencePilot::cue() const noexcept {
     }
     const auto state = static_cast<sequence::State>(state_.load(std::memory_order_relaxed));
     c.intimaWanted = sequence::readsIntima(state);
-    c.slideWanted = state == sequence::State::Holding;
+    c.slideWanted = sequence::readsTissueSlide(state);
     return c;
 }
 

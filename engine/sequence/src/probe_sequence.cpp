@@ -72,6 +72,10 @@ bool readsIntima(State state) noexcept {
     }
 }
 
+bool readsTissueSlide(State state) noexcept {
+    return state == State::Holding;
+}
+
 ProbeSequence::ProbeSequence(SequenceParams params) : params_(params) {
     transitions_.reserve(kMaxTransitions);
 }

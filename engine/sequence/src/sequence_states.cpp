@@ -954,9 +954,11 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     }
     // Ours as well: the tissue sliding along the array, the speckle against the frame before (a swallow
     // moves the neck along itself by 5-10 mm within a second). Over an artery at an angle to the neck that
-    // carries the axis across the plane by the slide times the angle's sine (hard0034 and hard0105 of the
-    // hard 120, 10 degrees: 0.7-0.9 mm off the axis on every draw), with the lumen's depth, width and score
-    // unchanged. The probe stands still here, so the image's slide is the patient's.
+    // carries the axis across the plane by the slide times the angle's sine (hard0063 of the hard 120's test
+    // draw, a swallow during its hold: 0.70 mm off the axis without this check), with the lumen's depth,
+    // width and score unchanged. The probe stands still here, so the image's slide is the patient's; a
+    // swallow during the intima search's y scans is not seen (the scan's own motion decorrelates the
+    // speckle).
     const bool slid = params_.holdSlidMm > 0.0 && std::abs(heldSlideMm(image_->frameS)) > params_.holdSlidMm;
     // The paper's rule, hold while the score stays at or above half its maximum, on the score above its
     // floor: our score does not fall to nothing where the intima does not show (the far wall's plain echo

@@ -49,13 +49,13 @@ std::optional<TissueShift> TissueMotion::update(const cv::Mat& grey, const cv::R
     std::optional<TissueShift> out;
     if (!previous_.empty() && previous_.size() == grey.size() && common.width * kScale >= kMinSidePx &&
         common.height * kScale >= kMinSidePx) {
-        cv::resize(previous_(common), before_, cv::Size(), kScale, kScale, cv::INTER_AREA);
-        cv::resize(grey(common), after_, cv::Size(), kScale, kScale, cv::INTER_AREA);
+        cv::resize(previous_(common), smallBefore_, cv::Size(), kScale, kScale, cv::INTER_AREA);
+        cv::resize(grey(common), smallAfter_, cv::Size(), kScale, kScale, cv::INTER_AREA);
         // A size the DFT takes fast within the working image: one with a large prime factor cost twice as
         // much.
-        const cv::Rect fast(0, 0, fastDftSize(before_.cols), fastDftSize(before_.rows));
-        before_(fast).convertTo(before_, CV_32F);
-        after_(fast).convertTo(after_, CV_32F);
+        const cv::Rect fast(0, 0, fastDftSize(smallBefore_.cols), fastDftSize(smallBefore_.rows));
+        smallBefore_(fast).convertTo(before_, CV_32F);
+        smallAfter_(fast).convertTo(after_, CV_32F);
         if (window_.size() != before_.size()) {
             cv::createHanningWindow(window_, before_.size(), CV_32F);
         }

@@ -24,8 +24,9 @@ struct AnalysisCue {
     /// The sequence's state reads the intima score (readsIntima): the analysis finds the far wall's layers
     /// only then.
     bool intimaWanted = true;
-    /// The sequence holds: the analysis measures the tissue's slide along the array (a phase correlation of
-    /// each frame against the one before, some milliseconds a frame) only then.
+    /// The sequence's state reads the tissue's slide along the array (readsTissueSlide): the analysis
+    /// measures it (a phase correlation of each frame against the one before, some milliseconds a frame)
+    /// only then.
     bool slideWanted = false;
 };
 

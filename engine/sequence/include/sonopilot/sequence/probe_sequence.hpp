@@ -43,6 +43,9 @@ enum class State {
 /// the searches before the intima search (contact, the surface path, the CCA search, the IJV test), which
 /// judge vessels, not their intima.
 [[nodiscard]] bool readsIntima(State state) noexcept;
+/// Whether the sequence reads the tissue's slide along the array in this state (AnalysisCue::slideWanted):
+/// only while holding, where the probe stands still and the image's slide is the patient's.
+[[nodiscard]] bool readsTissueSlide(State state) noexcept;
 
 /// What the control thread hands the sequence each cycle.
 struct SequenceInput {

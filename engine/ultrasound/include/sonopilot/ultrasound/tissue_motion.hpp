@@ -34,7 +34,9 @@ private:
     double minResponse_;
     cv::Mat previous_;      // the previous frame, CV_8UC1
     cv::Rect previousRoi_;  // and the rows and columns of it matched
-    cv::Mat before_;        // the working images, CV_32F
+    cv::Mat smallBefore_;   // both frames' matched part at the working scale, CV_8UC1
+    cv::Mat smallAfter_;
+    cv::Mat before_;  // and as the transform takes them, CV_32F (each buffer keeps its type and size)
     cv::Mat after_;
     cv::Mat window_;  // Hanning window of the working images' size
 };
