@@ -4,6 +4,7 @@
 #include <QtTest>
 
 #include <functional>
+#include <limits>
 
 #include "sonopilot/core/config.hpp"
 #include "sonopilot/core/errors.hpp"
@@ -647,42 +648,62 @@ private slots:
     // angle to it), where the score need not fall (an artery pitched across the image shows no specular
     // intima), and the search across the artery runs again: where the lumen narrows below 85% of the hold's
     // first diameter, over a heartbeat (the pulse's swing does not), or where its depth in the image moves
-    // by more than sequence.hold_moved_depth_mm within a second (the breath, ridden, and a slow drift do
-    // not).
+    // by more than sequence.hold_moved_depth_mm (1 mm) within a second beyond what the contact force's change
+    // explains (the breath's swing of the indentation, a slow drift and the estimate's own wobble do not).
     void theHoldSearchesAgainWhenThePlaneLeavesTheAxis_data() {
         QTest::addColumn<double>("offsetMm");  // the artery's axis from the plane after the move, 7 mm lumen
         QTest::addColumn<bool>("pulsing");     // the diameter swings 10% at 1 Hz
         QTest::addColumn<double>("depthMm");   // the lumen's depth in the image moves this far...
         QTest::addColumn<double>("overS");     // ...over this time (smoothly)
-        QTest::addColumn<double>("movedMm");   // sequence.hold_moved_depth_mm
+        QTest::addColumn<double>(
+            "nPerMm");  // the contact force (2 N) falls this much per mm deeper; NaN: none
+        QTest::addColumn<double>("movedMm");  // sequence.hold_moved_depth_mm
         QTest::addColumn<State>("expected");
         QTest::addColumn<QString>("why");
         const double moved = SequenceParams{}.holdMovedDepthMm;
-        QTest::newRow("on the axis, pulsing") << 0.0 << true << 0.0 << 1.0 << moved << State::Holding << "";
-        QTest::newRow("1 mm off (96%)") << 1.0 << false << 0.0 << 1.0 << moved << State::Holding << "";
+        const double none = std::numeric_limits<double>::quiet_NaN();
+        QTest::newRow("on the axis, pulsing")
+            << 0.0 << true << 0.0 << 1.0 << none << moved << State::Holding << "";
+        QTest::newRow("1 mm off (96%)")
+            << 1.0 << false << 0.0 << 1.0 << none << moved << State::Holding << "";
         QTest::newRow("2.1 mm off (80%)")
-            << 2.1 << false << 0.0 << 1.0 << moved << State::IntimaSearch << "narrowed";
+            << 2.1 << false << 0.0 << 1.0 << none << moved << State::IntimaSearch << "narrowed";
         QTest::newRow("2.1 mm off, pulsing")
-            << 2.1 << true << 0.0 << 1.0 << moved << State::IntimaSearch << "narrowed";
-        QTest::newRow("1 mm shallower in 0.5 s")
-            << 0.0 << true << -1.0 << 0.5 << moved << State::IntimaSearch << "moved";
-        QTest::newRow("0.7 mm deeper in 0.5 s")
-            << 0.0 << false << 0.7 << 0.5 << moved << State::IntimaSearch << "moved";
-        QTest::newRow("0.3 mm deeper in 0.5 s") << 0.0 << true << 0.3 << 0.5 << moved << State::Holding << "";
-        QTest::newRow("1 mm drifting over 5 s")
-            << 0.0 << false << 1.0 << 5.0 << moved << State::Holding << "";
-        QTest::newRow("1 mm in 0.5 s, the check off")
-            << 0.0 << false << 1.0 << 0.5 << 0.0 << State::Holding << "";
+            << 2.1 << true << 0.0 << 1.0 << none << moved << State::IntimaSearch << "narrowed";
+        QTest::newRow("1.5 mm shallower in 0.5 s")
+            << 0.0 << true << -1.5 << 0.5 << none << moved << State::IntimaSearch << "moved";
+        QTest::newRow("1.2 mm deeper in 0.5 s")
+            << 0.0 << false << 1.2 << 0.5 << none << moved << State::IntimaSearch << "moved";
+        QTest::newRow("0.6 mm deeper in 0.5 s")
+            << 0.0 << true << 0.6 << 0.5 << none << moved << State::Holding << "";
+        QTest::newRow("2 mm drifting over 5 s")
+            << 0.0 << false << 2.0 << 5.0 << none << moved << State::Holding << "";
+        QTest::newRow("2 mm in 0.5 s, the check off")
+            << 0.0 << false << 2.0 << 0.5 << none << 0.0 << State::Holding << "";
+        // The breath swings the indentation, which the contact force follows: the depth the force explains is
+        // not the patient moving (hard0115's breath: 0.9 mm of depth with 0.6-0.8 N). At a steady force, the
+        // same move is.
+        QTest::newRow("1.5 mm deeper in 1 s, the force falling with it")
+            << 0.0 << true << 1.5 << 1.0 << 0.8 << moved << State::Holding << "";
+        QTest::newRow("1.5 mm shallower in 1 s, the force rising with it")
+            << 0.0 << false << -1.5 << 1.0 << 1.5 << moved << State::Holding << "";
+        QTest::newRow("1.5 mm deeper in 1 s at a steady force")
+            << 0.0 << true << 1.5 << 1.0 << 0.0 << moved << State::IntimaSearch << "moved";
+        // More force pressing the lumen away from the probe is not indentation: no slope is learnt from it.
+        QTest::newRow("1.5 mm deeper in 1 s, the force rising")
+            << 0.0 << false << 1.5 << 1.0 << -0.8 << moved << State::IntimaSearch << "moved";
     }
     void theHoldSearchesAgainWhenThePlaneLeavesTheAxis() {
         QFETCH(double, offsetMm);
         QFETCH(bool, pulsing);
         QFETCH(double, depthMm);
         QFETCH(double, overS);
+        QFETCH(double, nPerMm);
         QFETCH(double, movedMm);
         QFETCH(State, expected);
         QFETCH(QString, why);
         constexpr double kPi = 3.14159265358979323846;
+        constexpr double kForceN = 2.0;
         SequenceParams p;
         p.holdMovedDepthMm = movedMm;
         Script s(p);
@@ -696,8 +717,10 @@ private slots:
                 f.followedDiameterMm = f.diameterMm;
             }
             const double k = std::clamp((s.t - shiftFromS) / overS, 0.0, 1.0);
-            f.depthMm += depthMm * k * k * (3.0 - 2.0 * k);
+            const double deeperMm = depthMm * k * k * (3.0 - 2.0 * k);
+            f.depthMm += deeperMm;
             f.followedDepthMm = f.depthMm;
+            s.forceN = std::isnan(nPerMm) ? std::nullopt : std::optional<double>(kForceN - nPerMm * deeperMm);
             return f;
         };
         s.runUntil(State::IntimaSearch, 2.0, [&] { return frame(0.0, 1e9); });
@@ -709,6 +732,39 @@ private slots:
             QVERIFY2(std::string(s.seq.lastReason()).find(why.toStdString()) != std::string::npos,
                      s.seq.lastReason());
         }
+    }
+
+    // The hold's slope of the lumen's depth on the contact force: least squares, towards the probe only, and
+    // nothing learnt from too few frames, a force that barely varies, or values that are not finite.
+    void theDepthPerForceIsTheIndentations_data() {
+        QTest::addColumn<double>("mmPerN");   // the depth's true slope on the force
+        QTest::addColumn<double>("spreadN");  // the force swings this far either side of 2 N
+        QTest::addColumn<int>("frames");
+        QTest::addColumn<double>("expected");
+        QTest::newRow("a breath's swing") << -1.2 << 0.4 << 40 << -1.2;
+        QTest::newRow("soft past the softest") << -5.0 << 0.4 << 40 << -DepthPerForce::kMaxMmPerN;
+        QTest::newRow("pressed away from the probe") << 1.0 << 0.4 << 40 << 0.0;
+        QTest::newRow("a steady force") << -1.2 << 0.05 << 40 << 0.0;
+        QTest::newRow("too few frames") << -1.2 << 0.4 << DepthPerForce::kMinFrames - 1 << 0.0;
+    }
+    void theDepthPerForceIsTheIndentations() {
+        QFETCH(double, mmPerN);
+        QFETCH(double, spreadN);
+        QFETCH(int, frames);
+        QFETCH(double, expected);
+        constexpr double kPi = 3.14159265358979323846;
+        DepthPerForce fit;
+        for (int i = 0; i < frames; ++i) {
+            const double forceN = 2.0 + spreadN * std::sin(2.0 * kPi * i / 20.0);
+            const double noiseMm = i % 2 == 0 ? 0.05 : -0.05;
+            fit.add(forceN, 30.0 + mmPerN * (forceN - 2.0) + noiseMm);
+            fit.add(std::numeric_limits<double>::quiet_NaN(), 30.0);
+            fit.add(forceN, std::numeric_limits<double>::infinity());
+        }
+        QVERIFY2(std::abs(fit.slopeMmPerN() - expected) < 0.05,
+                 qPrintable(QString::number(fit.slopeMmPerN())));
+        fit.reset();
+        QCOMPARE(fit.slopeMmPerN(), 0.0);
     }
 
     // Held, the tissue slides along the array (the image's speckle against the frame before): a swallow moves

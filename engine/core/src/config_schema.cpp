@@ -130,8 +130,9 @@ void addSequenceKeys(Schema& s) {
                  "Intima search and hold: speed along the patient's anterior per newton of contact force "
                  "above the search's first, so that the probe rides the breath with the neck (our "
                  "addition; 0 holds the pose still, as the seed paper does)."));
-    s.add(number("sequence.hold_moved_depth_mm", 0.5, 0.0, 5.0,
-                 "Hold: the followed lumen's depth in the image moving this far within a second says the "
+    s.add(number("sequence.hold_moved_depth_mm", 1.0, 0.0, 5.0,
+                 "Hold: the followed lumen's depth in the image moving this far within a second, beyond what "
+                 "the contact force's change explains (the breath's swing of the indentation), says the "
                  "patient moved (a head turn, a shift): the intima search runs again (our addition; 0: "
                  "off)."));
     s.add(number("sequence.hold_slid_mm", 2.0, 0.0, 20.0,

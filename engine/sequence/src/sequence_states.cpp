@@ -113,6 +113,20 @@ bool fellBelowFirst(const std::array<double, N>& ring, std::optional<double>& fi
     return now < fraction * *first;
 }
 
+// A full ring written `writes` times: the median of its newest frames less that of its oldest.
+template <std::size_t N>
+double ringEndsShift(const std::array<double, N>& ring, std::size_t writes) {
+    constexpr std::size_t kEnd = 6;  // frames at each end of the ring
+    static_assert(N >= 2 * kEnd);
+    std::array<double, kEnd> oldest{};
+    std::array<double, kEnd> newest{};
+    for (std::size_t i = 0; i < kEnd; ++i) {
+        oldest[i] = ring[(writes + i) % N];
+        newest[i] = ring[(writes + N - kEnd + i) % N];
+    }
+    return median(newest, kEnd) - median(oldest, kEnd);
+}
+
 // Search angles about the beam: 0, +step, -step, +2 step, -2 step, ...
 double yawFor(int index, double stepDeg) {
     const int k = (index + 1) / 2;
@@ -895,6 +909,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 lowFrames_ = 0;
                 lostFrames_ = 0;
                 heldFrames_ = 0;
+                depthPerForce_.reset();
                 heldSlides_ = 0;
                 holdDiameterMm_.reset();
                 holdLineScore_.reset();
@@ -937,7 +952,10 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     if (seen) {
         heldDiameter_[heldFrames_ % heldDiameter_.size()] = image_->diameterMm;
         heldLine_[heldFrames_ % heldLine_.size()] = image_->doubleLineScore;
-        heldDepth_[heldFrames_ % heldDepth_.size()] = image_->depthMm;
+        const std::size_t slot = heldFrames_ % heldDepth_.size();
+        heldDepth_[slot] = image_->depthMm;
+        heldForceN_[slot] = in.forceN.value_or(0.0);
+        depthPerForce_.add(heldForceN_[slot], heldDepth_[slot]);
         ++heldFrames_;
         narrowed = heldFrames_ >= heldDiameter_.size() &&
                    fellBelowFirst(heldDiameter_, holdDiameterMm_, kNarrowedFraction);
@@ -948,7 +966,8 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
         // Also ours: the patient moved (a head turn, a shift along the neck over an artery at an angle to
         // it) when the lumen's depth in the image moves within a second while the probe rides the breath;
         // the plane can then lie a millimetre off the axis with score and width unchanged. Medians of the
-        // ring's newest and oldest frames, against speckle and the pulse.
+        // ring's newest and oldest frames, against speckle and the pulse; less the part that the contact
+        // force explains (the breath's swing of the indentation, depth_per_force.hpp).
         moved = params_.holdMovedDepthMm > 0.0 && heldFrames_ >= heldDepth_.size() &&
                 std::abs(heldDepthShiftMm()) > params_.holdMovedDepthMm;
     }
@@ -990,15 +1009,8 @@ double ProbeSequence::heldSlideMm(double nowS) const {
 }
 
 double ProbeSequence::heldDepthShiftMm() const {
-    constexpr std::size_t kEnd = 6;  // frames at each end of the ring
-    std::array<double, kEnd> oldest{};
-    std::array<double, kEnd> newest{};
-    const std::size_t n = heldDepth_.size();
-    for (std::size_t i = 0; i < kEnd; ++i) {
-        oldest[i] = heldDepth_[(heldFrames_ + i) % n];
-        newest[i] = heldDepth_[(heldFrames_ + n - kEnd + i) % n];
-    }
-    return median(newest, kEnd) - median(oldest, kEnd);
+    return ringEndsShift(heldDepth_, heldFrames_) -
+           depthPerForce_.slopeMmPerN() * ringEndsShift(heldForceN_, heldFrames_);
 }
 
 void ProbeSequence::runRetract(const SequenceInput& in) {

@@ -47,7 +47,8 @@ struct SequenceParams {
     int holdLowFrames = 30;  ///< consecutive frames below the hold fraction that restart the intima search
     int lostCcaFrames = 10;  ///< consecutive frames without the CCA that restart the CCA search
     double breathFollowGainMmSPerN = 15.0;  ///< intima search and hold: follow the neck's breath (0: off)
-    double holdMovedDepthMm = 0.5;  ///< hold: the lumen's depth moving this far in a second searches again
+    double holdMovedDepthMm = 1.0;  ///< hold: the lumen's depth moving this far in a second, beyond what the
+                                    ///< contact force explains, searches again
     double holdSlidMm = 2.0;        ///< hold: the tissue sliding this far along the array in a second too
     // Feedback freshness, timeouts, stop
     double maxResultAgeS = 0.25;    ///< older analysis results are not used

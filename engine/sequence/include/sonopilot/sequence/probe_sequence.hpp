@@ -17,6 +17,7 @@
 #include <Eigen/Geometry>
 
 #include "sonopilot/motion/safety_limiter.hpp"
+#include "sonopilot/sequence/depth_per_force.hpp"
 #include "sonopilot/sequence/feedback.hpp"
 #include "sonopilot/sequence/lumen_profile.hpp"
 #include "sonopilot/sequence/params.hpp"
@@ -277,7 +278,11 @@ private:
     std::optional<double> holdLineScore_;    ///< its median over the hold's first frames
     bool stoppedOnLine_ = false;             ///< the last pass stopped on a distinct double line
     std::array<double, 26> heldDepth_{};     ///< the lumen's depth in the frames held (a ring)
-    /// The median depth of the ring's newest frames less that of its oldest (a full ring), mm.
+    std::array<double, 26>
+        heldForceN_{};             ///< and the contact force when each came (0 where none is measured)
+    DepthPerForce depthPerForce_;  ///< learnt from the held frames that have left those rings
+    /// How far the lumen's depth moved over the rings (a full ring: the median of the newest frames less that
+    /// of the oldest), less what the contact force's change over them explains, mm.
     [[nodiscard]] double heldDepthShiftMm() const;
     std::array<double, 64> heldSlideMm_{};  ///< the tissue's slide along the array, frame to frame (a ring)
     std::array<double, 64> heldSlideS_{};   ///< and when each of those frames was taken
