@@ -1128,23 +1128,24 @@ private slots:
         QCOMPARE(s.seq.ijvRejections(), veinsBefore + std::max(0, veinsAfter));
     }
 
-    // The last pass across the artery stops where a clear intima score peaks near the lumen's widest: the
-    // widest is blunt, and a vein beside the artery skews it, so the intima can lie a millimetre from it. A
-    // score peak further off is another vessel's wall, or speckle, and the widest stands.
-    // A distinct double line (the intima-media pair, specular on the axis alone) places the axis anywhere
-    // across the artery: the widest can lie further from it than the window (hard0023: 1.8 mm).
-    void theLastPassStopsOnTheIntimaNearTheWidest_data() {
+    // The last pass across the artery stops on the lumen's widest, where a clear score peak near it or none
+    // at all (a peak further off is another vessel's wall, or speckle). A distinct double line (the
+    // intima-media pair, specular on the axis alone) places the axis anywhere across the artery: the widest
+    // can lie further from it than the window (hard0023: 1.8 mm).
+    void theLastPassStopsOnTheWidestOrADistinctLine_data() {
         QTest::addColumn<double>("scorePeakMm");  // from the lumen's widest, along the scan
         QTest::addColumn<double>("lineScore");    // the double line's score at the score's peak
         QTest::addColumn<double>("stopMm");       // where the hold should be, from the widest
         QTest::newRow("the intima at the widest") << 0.0 << 0.0 << 0.0;
-        QTest::newRow("the intima 1 mm beside it") << 1.0 << 0.0 << 1.0;
+        // A clear score peak 1 mm beside the widest says the intima shows, but the stop stays on the widest:
+        // short of a distinct double line, that peak stood further from the axis (on the hard 120, above).
+        QTest::newRow("a clear score peak 1 mm beside it") << 1.0 << 0.0 << 0.0;
         QTest::newRow("a bright echo 2.5 mm beside it") << 2.5 << 0.0 << 0.0;
         QTest::newRow("a distinct double line 2 mm beside it") << 2.0 << 300.0 << 2.0;
         // Too faint against the score (under a quarter of it) to stand for the intima.
         QTest::newRow("a faint double line 2.5 mm beside it") << 2.5 << 60.0 << 0.0;
     }
-    void theLastPassStopsOnTheIntimaNearTheWidest() {
+    void theLastPassStopsOnTheWidestOrADistinctLine() {
         QFETCH(double, scorePeakMm);
         QFETCH(double, lineScore);
         QFETCH(double, stopMm);
@@ -1316,7 +1317,9 @@ private slots:
     void aStopWhereTheVesselDoesNotShowIsScannedAgain() {
         // The artery shows while the probe moves across it, and not where it stops (a breath or the skin's
         // drag takes it out of the plane there): the last pass scans again, and the search goes on, rather
-        // than waiting at the stop for a frame of the vessel until the state's timeout.
+        // than waiting at the stop for a frame of the vessel until the state's timeout. A frame is taken over
+        // a cycle: it shows the vessel where the probe moved during it (the frame taken as the probe arrives
+        // at the stop does not).
         SequenceParams p;
         p.maxIntimaAttempts = 1;
         p.stateTimeoutS = 60.0;
@@ -1324,16 +1327,21 @@ private slots:
         s.reachIntimaSearch();
         QCOMPARE(s.seq.state(), State::IntimaSearch);
         const Eigen::Isometry3d entry = s.setpoint;
-        Eigen::Matrix4d previous = s.setpoint.matrix();
+        std::optional<std::pair<double, Eigen::Matrix4d>>
+            taking;  // where a frame began: across, and the pose
         const double fromS = s.t;
         for (int k = 0;
              k < static_cast<int>(p.stateTimeoutS / kCycleS) && s.seq.state() == State::IntimaSearch; ++k) {
-            const bool moving = !s.setpoint.matrix().isApprox(previous, 1e-12);
-            previous = s.setpoint.matrix();
             std::optional<ImageFeedback> f;
+            if (taking) {
+                const double u = taking->first;
+                f = s.setpoint.matrix().isApprox(taking->second, 1e-12)
+                        ? s.image(true)
+                        : s.arteryFrame(u, std::exp(-0.5 * (u / 0.25) * (u / 0.25)));
+                taking.reset();
+            }
             if (k % 10 == 0) {
-                const double u = s.acrossFromMm(entry);
-                f = moving ? s.arteryFrame(u, std::exp(-0.5 * (u / 0.25) * (u / 0.25))) : s.image(true);
+                taking = {s.acrossFromMm(entry), s.setpoint.matrix()};
             }
             (void)s.cycle(f);
         }

@@ -32,10 +32,10 @@ constexpr double kAlignBeyond = 2.0;       // z: the alignment is looked for thi
 constexpr double kScoreWindowRad = 0.75 * kDeg;  // z: the score is averaged this far either side
 constexpr double kClearScoreRatio = 1.2;  // z: a score peak this far above the turn's median is the intima
 constexpr double kScoreNearMm = 0.75;     // y: the best score is taken this close to the peak
-// y, last pass: a clear score peak is the intima this close to the lumen's widest. The widest is blunt (at
-// 1.25 mm off the axis of a 7 mm lumen the chord is still 93% of it) and a vein beside the artery skews
-// it: with 0.75 mm, holds on the hard cohort stopped at the widest 0.8-1.2 mm off the axis while a clear
-// score peak lay on it (hard 60: 28 -> 31 held with 1.25 mm, 30 with 1 and 2 mm; the default 100 unchanged).
+// y, last pass: a clear score peak this close to the lumen's widest says the intima shows there (the widest
+// is blunt: at 1.25 mm off the axis of a 7 mm lumen the chord is still 93% of it); where none does, the z
+// pass runs again. The stop went to that peak when this window was chosen (hard 60: 28 -> 31 held with 1.25
+// mm against 0.75, 30 with 1 and 2 mm); it now stays on the widest, short of a distinct double line.
 constexpr double kLastPassScoreNearMm = 1.25;
 constexpr double kScoreWindowMm = 0.15;  // y, last pass: the score is averaged this far either side
 // y, last pass: a double-line peak this far above its median over the artery, and at least this share of
@@ -783,18 +783,13 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                     // Only a clear peak: where the intima does not show (an artery pitched across the
                     // image, say) the best score near the widest is speckle, anywhere within the window.
                     if (best->mean >= kClearScoreRatio * best->typical) {
-                        // Where the double line alone peaks clearly, there: the paper's score also counts
-                        // the adventitia's single line, which shows off the axis too (on the default 30,
-                        // aligned, 0.6 mm off it keeps 78% of its value on the axis, the double line 58%).
-                        // Our refinement; the score's rules (80%, 50%) stay the paper's.
-                        const auto line =
-                            profile_.scorePeak(0.0, kScoreWindowMm, peakAt_, kLastPassScoreNearMm,
-                                               &LumenProfile::Sample::lineScore);
-                        const bool clearLine =
-                            line && line->mean > 0.0 && line->mean >= kClearScoreRatio * line->typical;
-                        peakAt_ = clearLine ? line->pos : best->pos;
-                        stopOn_ = clearLine ? "the double line near the lumen's widest"
-                                            : "the intima score's peak near the lumen's widest";
+                        // The intima shows near the widest; the stop stays on the widest. It stopped on
+                        // the peak of the score, or of the double line where that peaked clearly too, but
+                        // short of a distinct line those peaks stand further from the axis than the widest
+                        // does: on the hard 120's four draws, the stops on a clear double line's peak held
+                        // 0.42 mm from the axis at the median, 14 of 40 beyond 0.5 mm, and on the widest
+                        // 0.18 mm, 10 of 42 (hard 120: 353 -> 359; the default 100 unchanged).
+                        stopOn_ = "the lumen's widest, the intima clear near it";
                     } else if (realigned_ < kMaxRealigns) {
                         // No intima across the artery: the array is not aligned with it (the z pass was
                         // misled by breathing, or the neck moved since). Onto the widest, and the z pass
