@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "pose_steps.hpp"
 #include "sonopilot/core/log.hpp"
@@ -788,7 +789,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                         // short of a distinct line those peaks stand further from the axis than the widest
                         // does: on the hard 120's four draws, the stops on a clear double line's peak held
                         // 0.42 mm from the axis at the median, 14 of 40 beyond 0.5 mm, and on the widest
-                        // 0.18 mm, 10 of 42 (hard 120: 353 -> 359; the default 100 unchanged).
+                        // 0.18 mm, 11 of 43 (hard 120: 353 -> 359; the default 100 unchanged).
                         stopOn_ = "the lumen's widest, the intima clear near it";
                     } else if (realigned_ < kMaxRealigns) {
                         // No intima across the artery: the array is not aligned with it (the z pass was
@@ -950,7 +951,8 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
         const std::size_t slot = heldFrames_ % heldDepth_.size();
         heldDepth_[slot] = image_->depthMm;
         heldForceN_[slot] = in.forceN.value_or(0.0);
-        depthPerForce_.add(heldForceN_[slot], heldDepth_[slot]);
+        // Without a measured force nothing is learnt, and the slope stays 0.
+        depthPerForce_.add(in.forceN.value_or(std::numeric_limits<double>::quiet_NaN()), heldDepth_[slot]);
         ++heldFrames_;
         narrowed = heldFrames_ >= heldDiameter_.size() &&
                    fellBelowFirst(heldDiameter_, holdDiameterMm_, kNarrowedFraction);

@@ -280,7 +280,7 @@ private:
     std::array<double, 26> heldDepth_{};     ///< the lumen's depth in the frames held (a ring)
     std::array<double, 26>
         heldForceN_{};             ///< and the contact force when each came (0 where none is measured)
-    DepthPerForce depthPerForce_;  ///< learnt from the held frames that have left those rings
+    DepthPerForce depthPerForce_;  ///< learnt from all the hold's frames, where the robot measures a force
     /// How far the lumen's depth moved over the rings (a full ring: the median of the newest frames less that
     /// of the oldest), less what the contact force's change over them explains, mm.
     [[nodiscard]] double heldDepthShiftMm() const;
