@@ -128,7 +128,9 @@ struct Script {
     // collapses to 2 mm where `vein` (the artery keeps its 7 mm); returns the state the test ended in.
     State pressVesselAt(double depthMm, bool vein) { return pressVesselTo(depthMm, vein ? 2.0 : 7.0); }
     // The same, the vessel `pressedMm` wide under the press.
-    State pressVesselTo(double depthMm, double pressedMm) {
+    // `passes`: the vessel passes the analysis' checks on every frame of the test; where not, on one frame
+    // in four, the others showing only its band at the followed depth (`band`: there at all).
+    State pressVesselTo(double depthMm, double pressedMm, bool passes = true, bool band = true) {
         runUntil(State::IjvTest, 120.0, [&] { return vesselFrame(depthMm); });
         if (seq.state() != State::IjvTest) {
             return seq.state();
@@ -142,6 +144,14 @@ struct Script {
                 if ((entry.inverse() * setpoint).translation().z() > 3.0) {
                     f->diameterMm = pressedMm;
                     f->followedDiameterMm = pressedMm;
+                }
+                if (!passes && k % 40 != 0) {
+                    f->vessel = false;
+                    f->clear = false;
+                    f->followedIsVessel = false;
+                    if (!band) {
+                        f->followedDiameterMm.reset();
+                    }
                 }
             }
             (void)cycle(f);
@@ -1081,6 +1091,31 @@ private slots:
         Script s;
         s.reachCcaSearch();
         QCOMPARE(s.pressVesselTo(15.0, pressedMm), vein ? State::CcaSearch : State::IntimaSearch);
+    }
+
+    // The vessel the crossing found, at its depth but failing the analysis' checks on most frames of the
+    // test (a dim image's walls): its band is compared before and under the press. A band that collapses
+    // rejects the vein; one that keeps its width does not confirm the artery, nor does a band out of view,
+    // and the search goes on.
+    void theIjvTestMeasuresTheBandOfAVesselFailingTheChecks_data() {
+        QTest::addColumn<double>("pressedMm");
+        QTest::addColumn<bool>("band");
+        QTest::addColumn<int>("rejections");
+        QTest::addColumn<QString>("reason");
+        QTest::newRow("a vein collapsing") << 2.0 << true << 1 << "IJV: diameter 7.0 -> 2.0 mm";
+        QTest::newRow("a band keeping its width") << 7.0 << true << 0 << "band kept its width";
+        QTest::newRow("no band: out of view") << 7.0 << false << 0 << "did not stay in view";
+    }
+    void theIjvTestMeasuresTheBandOfAVesselFailingTheChecks() {
+        QFETCH(double, pressedMm);
+        QFETCH(bool, band);
+        QFETCH(int, rejections);
+        QFETCH(QString, reason);
+        Script s;
+        s.reachCcaSearch();
+        QCOMPARE(s.pressVesselTo(15.0, pressedMm, false, band), State::CcaSearch);
+        QCOMPARE(s.seq.ijvRejections(), rejections);
+        QVERIFY2(QString::fromUtf8(s.seq.lastReason()).contains(reason), s.seq.lastReason());
     }
 
     // The cap on IJV attempts (the paper's robot got trapped pressing veins) counts per search: veins

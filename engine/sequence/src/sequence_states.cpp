@@ -23,6 +23,8 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 // The IJV test compares median diameters over about a heartbeat each (at 20 frames/s), before and under the
 // press: the artery's pulse (5-10% of its diameter) would otherwise weigh like its compression.
 constexpr int kDiameterFrames = 16;        // frames whose median diameter the IJV test compares
+constexpr double kBandOfCrossedMin = 0.6;  // IJV test on the band: its width against the vessel crossed
+constexpr double kBandOfCrossedMax = 1.2;
 constexpr int kPressedFrames = 18;         // frames looked at under the press
 constexpr double kSettleS = 0.3;           // after the press, before measuring
 constexpr double kMaxLiftMm = 5.0;         // IJV test: the lift to a light touch goes no further
@@ -326,6 +328,8 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
             std::abs(peakAt_ - pathS_) <= step ? peakAt_ : pathS_ + std::copysign(step, peakAt_ - pathS_);
         if (moveToward(pathPose(pathS_), 2.0 * params_.scanSpeedMmS, kTurnRadS) && pathS_ == peakAt_) {
             diameterCount_ = 0;
+            unconfirmedCount_ = 0;
+            byBand_ = false;
             framesSeen_ = 0;
             // The IJV test judges the vessel crossed, and the analysis follows it from here: at the depth
             // the crossing saw it, not the newest frame's, which may show a vein stacked over it.
@@ -448,15 +452,45 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
             setPhase(Phase::Measure);
             [[fallthrough]];  // this frame is the first measured
         case Phase::None:
-        case Phase::Measure:
+        case Phase::Measure: {
             if (image_) {
                 ++framesSeen_;
                 if (isFollowed(*image_)) {
                     diameters_[static_cast<std::size_t>(diameterCount_++)] = image_->diameterMm;
                 }
+                if (followDepthMm_ && image_->followedDiameterMm && unconfirmedCount_ < kDiameterFrames) {
+                    unconfirmed_[static_cast<std::size_t>(unconfirmedCount_++)] = *image_->followedDiameterMm;
+                }
             }
-            if (diameterCount_ >= kDiameterFrames) {
-                diameterBeforeMm_ = median(diameters_, static_cast<std::size_t>(diameterCount_));
+            // The vessel the crossing found, still there at its depth but failing the analysis' checks on
+            // most frames (its walls' echo flickers against the tissue's on a dim image, or a vein over it
+            // takes the frame): its band, the lumen's first contour at the followed depth, is compared
+            // before and under the press, and a band that narrows past the threshold rejects it as the IJV.
+            // Waiting for the vessel to pass gave up on it as out of view and left it to be found and lost
+            // again: 45 of the 223 IJV tests on the hard 120's test draw, 37 with the band on 16 frames or
+            // more (hard0009 nine times). A band that keeps its width does not confirm the artery (below).
+            // The hard 120: 366 against 359 over four draws (11 runs gained, 4 lost), the default 100 99 as
+            // before. (Ours.)
+            // The band must be about as wide as the vessel crossed (its widest, of the grown contour: the
+            // band runs a little narrower); a sliver or a wider merged band at that depth is something else
+            // (hard0047: a 1.9 mm band where an 8.8 mm vessel was crossed).
+            const auto bandLikeCrossed = [&] {
+                const double band = median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_));
+                return band >= kBandOfCrossedMin * crossDiameterMm_ &&
+                       band <= kBandOfCrossedMax * crossDiameterMm_;
+            };
+            const bool onBand = diameterCount_ < kDiameterFrames && framesSeen_ >= 2 * kDiameterFrames &&
+                                unconfirmedCount_ >= kDiameterFrames && bandLikeCrossed();
+            if (diameterCount_ >= kDiameterFrames || onBand) {
+                byBand_ = onBand;
+                diameterBeforeMm_ = byBand_
+                                        ? median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_))
+                                        : median(diameters_, static_cast<std::size_t>(diameterCount_));
+                if (byBand_) {
+                    kLog.log(log::Level::Info,
+                             "IJV test: the vessel %.1f mm deep shows on %d of %d frames; measuring its band",
+                             *followDepthMm_, diameterCount_, framesSeen_);
+                }
                 // The skin here is the path's contact pose: the press and the limiter's indentation limit
                 // count from it.
                 {
@@ -472,6 +506,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 setPhase(Phase::Sweep);
             }
             break;
+        }
         case Phase::Press: {
             // Down until the face is ijv_press_mm below the skin (the seed paper's 7 mm press), or until the
             // contact force reaches max_press_force_n: the recorded skin can lie above the real one (the neck
@@ -499,7 +534,10 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
         case Phase::Settle:
             if (image_ && in.tS - phaseS_ > kSettleS) {
                 ++framesSeen_;
-                if (isFollowed(*image_)) {
+                if (byBand_) {
+                    unconfirmed_[static_cast<std::size_t>(unconfirmedCount_++)] =
+                        image_->followedDiameterMm.value_or(0.0);
+                } else if (isFollowed(*image_)) {
                     diameters_[static_cast<std::size_t>(diameterCount_++)] = image_->diameterMm;
                 } else {
                     // Not a vessel under the press: a collapsed vein leaves no band there, or a sliver; an
@@ -512,9 +550,10 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
             }
             if (framesSeen_ >= kPressedFrames) {
                 const double after =
-                    diameterCount_ >= 2 ? median(diameters_, static_cast<std::size_t>(diameterCount_))
-                    : unconfirmedCount_ ? median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_))
-                                        : 0.0;
+                    byBand_               ? median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_))
+                    : diameterCount_ >= 2 ? median(diameters_, static_cast<std::size_t>(diameterCount_))
+                    : unconfirmedCount_   ? median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_))
+                                          : 0.0;
                 ijvChange_ = diameterBeforeMm_ > 0.0 ? (diameterBeforeMm_ - after) / diameterBeforeMm_ : 1.0;
                 ijvAfterMm_ = after;
                 setPhase(Phase::Release);
@@ -552,6 +591,19 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                         State::CcaSearch, in.tS,
                         "IJV: diameter %.1f -> %.1f mm (%.0f%%) under the %.0f mm press; searching beyond it",
                         diameterBeforeMm_, ijvAfterMm_, 100.0 * ijvChange_, params_.ijvPressMm);
+                    setPhase(Phase::Sweep);
+                } else if (byBand_) {
+                    // The band kept its width, but the vessel passed the analysis' checks on too few frames
+                    // to take it for the artery: a vein's walls echo less than an artery's, which those
+                    // checks test, and a vein the press hardly reached keeps its width too. Confirmed on
+                    // the band, the default 100 held 98 (s0064 a vein, 4.7 mm off the artery), the hard 120
+                    // 366 as now. Searching on, as from a vessel out of view.
+                    followDepthMm_.reset();
+                    enter(
+                        State::CcaSearch, in.tS,
+                        "the vessel's band kept its width under the press (%.1f -> %.1f mm), but the vessel "
+                        "showed too seldom to be taken for the CCA; searching on",
+                        diameterBeforeMm_, ijvAfterMm_);
                     setPhase(Phase::Sweep);
                 } else {
                     ijvSinceCca_ = 0;  // the cap is per search: after a lost hold the search starts afresh

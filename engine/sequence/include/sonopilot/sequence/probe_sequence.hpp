@@ -232,8 +232,11 @@ private:
     // IJV test
     std::array<double, 24> diameters_{};
     int diameterCount_ = 0;
-    std::array<double, 24> unconfirmed_{};  ///< under the press: the followed band where no vessel showed
+    /// The followed band's diameters, valid vessel or not: under the press where no vessel showed, and
+    /// before it for a test measured on the band (byBand_).
+    std::array<double, 24> unconfirmed_{};
     int unconfirmedCount_ = 0;
+    bool byBand_ = false;  ///< this test compares the followed band's diameters, before and under the press
     int framesSeen_ = 0;
     double diameterBeforeMm_ = 0.0;
     // Intima search and hold
