@@ -1093,6 +1093,44 @@ private slots:
         QCOMPARE(s.pressVesselTo(15.0, pressedMm), vein ? State::CcaSearch : State::IntimaSearch);
     }
 
+    // Off the skin on the recorded path (the neck moved away from it), the CCA search lowers the path along
+    // the beam until the measured force says the skin pushes back, by 4 mm at most; without a force
+    // measured, or pressing on the skin, it keeps the path.
+    void theCcaSearchLowersThePathOffTheSkin_data() {
+        QTest::addColumn<double>(
+            "skinBelowMm");  // the skin below the search's setpoint; NaN: no force measured
+        QTest::addColumn<double>("minDropMm");  // how far the search then runs below the path
+        QTest::addColumn<double>("maxDropMm");
+        QTest::newRow("no force measured") << std::nan("") << 0.0 << 0.05;
+        QTest::newRow("pressing on the skin") << -1.0 << 0.0 << 0.05;
+        // Onto the skin, and less than a millimetre past it (the setpoint lags the lowered path).
+        QTest::newRow("the skin 2 mm below") << 2.0 << 2.0 << 3.0;
+        QTest::newRow("no skin within reach") << 50.0 << 3.95 << 4.05;
+    }
+    void theCcaSearchLowersThePathOffTheSkin() {
+        QFETCH(double, skinBelowMm);
+        QFETCH(double, minDropMm);
+        QFETCH(double, maxDropMm);
+        const auto searched = [](double skinBelow) {
+            Script s;
+            s.reachCcaSearch();
+            s.run(4.0, true);  // onto the path, scanning
+            if (!std::isnan(skinBelow)) {
+                s.skinZ = s.setpoint.translation().z() - skinBelow;
+            }
+            s.run(3.0, true);
+            return s;
+        };
+        const Script reference = searched(std::nan(""));
+        const Script s = searched(skinBelowMm);
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        const Eigen::Vector3d moved = s.setpoint.translation() - reference.setpoint.translation();
+        const Eigen::Vector3d beam = s.setpoint.linear().col(2);  // probe +z, into the neck
+        const double drop = moved.dot(beam);
+        QVERIFY2(drop >= minDropMm && drop <= maxDropMm && (moved - drop * beam).norm() < 0.15,
+                 qPrintable(QString("moved %1 %2 %3 mm").arg(moved.x()).arg(moved.y()).arg(moved.z())));
+    }
+
     // The vessel the crossing found, at its depth but failing the analysis' checks on most frames of the
     // test (a dim image's walls): its band is compared before and under the press. A band that collapses
     // rejects the vein; one that keeps its width does not confirm the artery, nor does a band out of view,

@@ -121,6 +121,7 @@ void ProbeSequence::start(double tS) {
     lastUsableS_ = tS;
     skin_.reset();
     path_.clear();
+    pathDropMm_ = 0.0;
     tiltRad_ = 0.0;
     reliefMm_ = 0.0;
     ijvRejections_ = 0;

@@ -25,6 +25,8 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int kDiameterFrames = 16;        // frames whose median diameter the IJV test compares
 constexpr double kBandOfCrossedMin = 0.6;  // IJV test on the band: its width against the vessel crossed
 constexpr double kBandOfCrossedMax = 1.2;
+constexpr double kNoContactForceN = 0.1;   // CCA search: a measured force under this is no skin contact
+constexpr double kMaxPathDropMm = 4.0;     // and the path is lowered along the beam by this at most
 constexpr int kPressedFrames = 18;         // frames looked at under the press
 constexpr double kSettleS = 0.3;           // after the press, before measuring
 constexpr double kMaxLiftMm = 5.0;         // IJV test: the lift to a light touch goes no further
@@ -177,7 +179,8 @@ bool ProbeSequence::excluded(double s, double depthMm) const {
 }
 
 Eigen::Isometry3d ProbeSequence::pathPose(double s) const {
-    const Eigen::Isometry3d pressed = translated(path_.at(s), {0.0, 0.0, params_.scanIndentationMm});
+    const Eigen::Isometry3d pressed =
+        translated(path_.at(s), {0.0, 0.0, params_.scanIndentationMm + pathDropMm_});
     return rotated(rotated(pressed, Eigen::Vector3d::UnitZ(), yawRad_), Eigen::Vector3d::UnitY(), tiltRad_);
 }
 
@@ -199,6 +202,7 @@ void ProbeSequence::runContact(const SequenceInput& in, SequenceOutput& out) {
             onContactFound(in.tS, out);
             path_.clear();
             path_.add(cmd_);
+            pathDropMm_ = 0.0;
             setPhase(Phase::Press);
             contactTravelMm_ = travelled;
         } else if (travelMm_ > params_.maxContactTravelMm) {
@@ -315,6 +319,19 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
 
 void ProbeSequence::runCcaSearch(const SequenceInput& in) {
     applyPartialContact();
+    // Off the skin on the recorded path: the neck moved away from it since (a head turn dropped hard0009's
+    // by 1-2 mm, and its scans ran in air, the image black, the vessels found lost in the IJV test nine
+    // times). Where the robot measures a force and it reads none, the path is lowered along the beam at the
+    // approach speed until the skin pushes back, by kMaxPathDropMm at most. The image alone does not say
+    // so: the deep search's 50 mm image shows too little tissue for the contact check. (Ours.)
+    if (phase_ != Phase::ToStart && phase_ != Phase::None && in.forceN && *in.forceN < kNoContactForceN &&
+        pathDropMm_ < kMaxPathDropMm) {
+        if (pathDropMm_ == 0.0) {
+            kLog.log(log::Level::Info, "CCA search: no contact force on the path (%.2f N); lowering it",
+                     *in.forceN);
+        }
+        pathDropMm_ = std::min(kMaxPathDropMm, pathDropMm_ + params_.approachSpeedMmS * dtS_);
+    }
     if (phase_ == Phase::ToStart || phase_ == Phase::None) {
         if (moveToward(pathPose(pathS_), params_.moveSpeedMmS, kTurnRadS)) {
             setPhase(Phase::Sweep);
@@ -494,7 +511,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 // The skin here is the path's contact pose: the press and the limiter's indentation limit
                 // count from it.
                 {
-                    const Eigen::Isometry3d skin = path_.at(pathS_);
+                    const Eigen::Isometry3d skin = translated(path_.at(pathS_), {0.0, 0.0, pathDropMm_});
                     skin_ = motion::SkinContact{.pointMm = skin.translation(),
                                                 .outwardNormal = -skin.linear().col(2)};
                     skinOut_ = skin_;
@@ -1083,6 +1100,7 @@ void ProbeSequence::resumeFromImage(double tS) {
     } else if (fresh && newest_->tissueVisible) {
         path_.clear();
         path_.add(cmd_);
+        pathDropMm_ = 0.0;
         enter(State::SurfacePath, tS, "joystick handed back in contact: recording the surface path");
         setPhase(Phase::Up);
     } else {

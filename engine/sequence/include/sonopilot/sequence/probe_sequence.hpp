@@ -221,7 +221,9 @@ private:
     std::array<Exclusion, 8> exclusions_{};
     int exclusionCount_ = 0;
     int ijvRejections_ = 0;
-    int ijvSinceCca_ = 0;      // rejections since the last CCA was confirmed: what max_ijv_attempts caps
+    int ijvSinceCca_ = 0;  // rejections since the last CCA was confirmed: what max_ijv_attempts caps
+    /// How far the path is lowered along the beam below where it was recorded: the neck moved away from it.
+    double pathDropMm_ = 0.0;
     double crossFromS_ = 0.0;  ///< where the vessel was first seen clear
     double crossLoS_ = 0.0;    ///< and the span of path over which it was seen
     double crossHiS_ = 0.0;
