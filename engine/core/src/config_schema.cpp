@@ -88,6 +88,13 @@ void addSequenceKeys(Schema& s) {
         number("sequence.contact_force_n", 2.0, 0.2, 20.0,
                "Contact and surface path: a contact force this high also says skin contact, where the image "
                "does not (a dim image, gel missing). Below sequence.max_press_force_n."));
+    s.add(number("sequence.no_contact_force_n", 0.1, 0.01, 2.0,
+                 "CCA search: a measured contact force under this says the probe is off the skin (the neck "
+                 "moved away from the recorded path), and the path is lowered (our addition). Below "
+                 "sequence.contact_force_n."));
+    s.add(number("sequence.max_path_drop_mm", 4.0, 0.0, 10.0,
+                 "CCA search: the path is lowered along the beam by this at most where the probe is off the "
+                 "skin (our addition; 0: never lowered)."));
     s.add(number("sequence.ijv_light_force_n", 2.0, 0.1, 20.0,
                  "IJV test: where the force measures more, the probe first lifts until it is this light, so "
                  "that the vein is measured before it is squashed and the press has room below "

@@ -26,6 +26,8 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.ijvPressMm = n("sequence.ijv_press_mm");
     p.maxPressForceN = n("sequence.max_press_force_n");
     p.contactForceN = n("sequence.contact_force_n");
+    p.noContactForceN = n("sequence.no_contact_force_n");
+    p.maxPathDropMm = n("sequence.max_path_drop_mm");
     p.ijvLightForceN = n("sequence.ijv_light_force_n");
     p.maxCcaDiameterMm = n("sequence.max_cca_diameter_mm");
     p.ijvChangeThreshold = n("sequence.ijv_change_threshold");
@@ -65,6 +67,11 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     if (p.contactForceN >= p.maxPressForceN) {
         throw ConfigError("sequence.contact_force_n", std::to_string(p.contactForceN),
                           "below sequence.max_press_force_n (" + std::to_string(p.maxPressForceN) + ")",
+                          "effective configuration");
+    }
+    if (p.noContactForceN >= p.contactForceN) {
+        throw ConfigError("sequence.no_contact_force_n", std::to_string(p.noContactForceN),
+                          "below sequence.contact_force_n (" + std::to_string(p.contactForceN) + ")",
                           "effective configuration");
     }
     if (p.ijvLightForceN >= p.maxPressForceN) {

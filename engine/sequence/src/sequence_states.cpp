@@ -25,8 +25,6 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int kDiameterFrames = 16;        // frames whose median diameter the IJV test compares
 constexpr double kBandOfCrossedMin = 0.6;  // IJV test on the band: its width against the vessel crossed
 constexpr double kBandOfCrossedMax = 1.2;
-constexpr double kNoContactForceN = 0.1;   // CCA search: a measured force under this is no skin contact
-constexpr double kMaxPathDropMm = 4.0;     // and the path is lowered along the beam by this at most
 constexpr int kPressedFrames = 18;         // frames looked at under the press
 constexpr double kSettleS = 0.3;           // after the press, before measuring
 constexpr double kMaxLiftMm = 5.0;         // IJV test: the lift to a light touch goes no further
@@ -322,15 +320,15 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
     // Off the skin on the recorded path: the neck moved away from it since (a head turn dropped hard0009's
     // by 1-2 mm, and its scans ran in air, the image black, the vessels found lost in the IJV test nine
     // times). Where the robot measures a force and it reads none, the path is lowered along the beam at the
-    // approach speed until the skin pushes back, by kMaxPathDropMm at most. The image alone does not say
+    // approach speed until the skin pushes back, by max_path_drop_mm at most. The image alone does not say
     // so: the deep search's 50 mm image shows too little tissue for the contact check. (Ours.)
-    if (phase_ != Phase::ToStart && phase_ != Phase::None && in.forceN && *in.forceN < kNoContactForceN &&
-        pathDropMm_ < kMaxPathDropMm) {
+    if (phase_ != Phase::ToStart && phase_ != Phase::None && in.forceN &&
+        *in.forceN < params_.noContactForceN && pathDropMm_ < params_.maxPathDropMm) {
         if (pathDropMm_ == 0.0) {
             kLog.log(log::Level::Info, "CCA search: no contact force on the path (%.2f N); lowering it",
                      *in.forceN);
         }
-        pathDropMm_ = std::min(kMaxPathDropMm, pathDropMm_ + params_.approachSpeedMmS * dtS_);
+        pathDropMm_ = std::min(params_.maxPathDropMm, pathDropMm_ + params_.approachSpeedMmS * dtS_);
     }
     if (phase_ == Phase::ToStart || phase_ == Phase::None) {
         if (moveToward(pathPose(pathS_), params_.moveSpeedMmS, kTurnRadS)) {

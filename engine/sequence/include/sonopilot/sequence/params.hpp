@@ -30,7 +30,9 @@ struct SequenceParams {
     double ijvPressMm = 7.0;
     double maxPressForceN = 9.0;  ///< no harder: the IJV press stops here, and every state backs off above it
     double contactForceN = 2.0;   ///< a force this high says skin contact too, where the image does not
-    double ijvLightForceN = 2.0;  ///< the IJV test measures the vessel no harder pressed than this
+    double noContactForceN = 0.1;     ///< CCA search: a measured force under this is off the skin
+    double maxPathDropMm = 4.0;       ///< and the path is lowered along the beam by this at most
+    double ijvLightForceN = 2.0;      ///< the IJV test measures the vessel no harder pressed than this
     double maxCcaDiameterMm = 12.0;   ///< a lumen wider than this at its widest is not the CCA (0: off)
     double ijvChangeThreshold = 0.2;  ///< relative diameter change that marks the compressible IJV
     int maxIjvAttempts = 3;
