@@ -1094,35 +1094,39 @@ private slots:
     }
 
     // Off the skin on the recorded path (the neck moved away from it), the CCA search lowers the path along
-    // the beam until the measured force says the skin pushes back, by 4 mm at most; without a force
-    // measured, or pressing on the skin, it keeps the path.
+    // the beam until the measured force says the skin pushes back, by 4 mm at most; pressing on the skin it
+    // keeps the path, and without a force measured too, even where the image shows no tissue (the deep
+    // search's image shows too little of it for the check). Against the same search with tissue in view and
+    // no force measured: a search lowered without a force would show in the rows that measure one.
     void theCcaSearchLowersThePathOffTheSkin_data() {
         QTest::addColumn<double>(
-            "skinBelowMm");  // the skin below the search's setpoint; NaN: no force measured
+            "skinBelowMm");                // the skin below the search's setpoint; NaN: no force measured
+        QTest::addColumn<bool>("tissue");  // the frames show tissue
         QTest::addColumn<double>("minDropMm");  // how far the search then runs below the path
         QTest::addColumn<double>("maxDropMm");
-        QTest::newRow("no force measured") << std::nan("") << 0.0 << 0.05;
-        QTest::newRow("pressing on the skin") << -1.0 << 0.0 << 0.05;
+        QTest::newRow("no force measured, no tissue in view") << std::nan("") << false << 0.0 << 0.05;
+        QTest::newRow("pressing lightly on the skin") << -0.5 << true << 0.0 << 0.05;
         // Onto the skin, and less than a millimetre past it (the setpoint lags the lowered path).
-        QTest::newRow("the skin 2 mm below") << 2.0 << 2.0 << 3.0;
-        QTest::newRow("no skin within reach") << 50.0 << 3.95 << 4.05;
+        QTest::newRow("the skin 2 mm below") << 2.0 << true << 2.0 << 3.0;
+        QTest::newRow("no skin within reach") << 50.0 << true << 3.95 << 4.05;
     }
     void theCcaSearchLowersThePathOffTheSkin() {
         QFETCH(double, skinBelowMm);
+        QFETCH(bool, tissue);
         QFETCH(double, minDropMm);
         QFETCH(double, maxDropMm);
-        const auto searched = [](double skinBelow) {
+        const auto searched = [](double skinBelow, bool tissueInView) {
             Script s;
             s.reachCcaSearch();
             s.run(4.0, true);  // onto the path, scanning
             if (!std::isnan(skinBelow)) {
                 s.skinZ = s.setpoint.translation().z() - skinBelow;
             }
-            s.run(3.0, true);
+            s.run(3.0, tissueInView);
             return s;
         };
-        const Script reference = searched(std::nan(""));
-        const Script s = searched(skinBelowMm);
+        const Script reference = searched(std::nan(""), true);
+        const Script s = searched(skinBelowMm, tissue);
         QCOMPARE(s.seq.state(), State::CcaSearch);
         const Eigen::Vector3d moved = s.setpoint.translation() - reference.setpoint.translation();
         const Eigen::Vector3d beam = s.setpoint.linear().col(2);  // probe +z, into the neck

@@ -176,6 +176,12 @@ bool ProbeSequence::excluded(double s, double depthMm) const {
     return false;
 }
 
+void ProbeSequence::restartPath(const Eigen::Isometry3d& first) {
+    path_.clear();
+    path_.add(first);
+    pathDropMm_ = 0.0;
+}
+
 Eigen::Isometry3d ProbeSequence::pathPose(double s) const {
     const Eigen::Isometry3d pressed =
         translated(path_.at(s), {0.0, 0.0, params_.scanIndentationMm + pathDropMm_});
@@ -198,9 +204,7 @@ void ProbeSequence::runContact(const SequenceInput& in, SequenceOutput& out) {
         if (touchedSkin(in)) {
             const double travelled = travelMm_;
             onContactFound(in.tS, out);
-            path_.clear();
-            path_.add(cmd_);
-            pathDropMm_ = 0.0;
+            restartPath(cmd_);
             setPhase(Phase::Press);
             contactTravelMm_ = travelled;
         } else if (travelMm_ > params_.maxContactTravelMm) {
@@ -489,18 +493,19 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
             // The band must be about as wide as the vessel crossed (its widest, of the grown contour: the
             // band runs a little narrower); a sliver or a wider merged band at that depth is something else
             // (hard0047: a 1.9 mm band where an 8.8 mm vessel was crossed).
-            const auto bandLikeCrossed = [&] {
+            std::optional<double> bandMm;  // the band's median, where the test measures on it
+            if (diameterCount_ < kDiameterFrames && framesSeen_ >= 2 * kDiameterFrames &&
+                unconfirmedCount_ >= kDiameterFrames) {
                 const double band = median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_));
-                return band >= kBandOfCrossedMin * crossDiameterMm_ &&
-                       band <= kBandOfCrossedMax * crossDiameterMm_;
-            };
-            const bool onBand = diameterCount_ < kDiameterFrames && framesSeen_ >= 2 * kDiameterFrames &&
-                                unconfirmedCount_ >= kDiameterFrames && bandLikeCrossed();
-            if (diameterCount_ >= kDiameterFrames || onBand) {
-                byBand_ = onBand;
-                diameterBeforeMm_ = byBand_
-                                        ? median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_))
-                                        : median(diameters_, static_cast<std::size_t>(diameterCount_));
+                if (band >= kBandOfCrossedMin * crossDiameterMm_ &&
+                    band <= kBandOfCrossedMax * crossDiameterMm_) {
+                    bandMm = band;
+                }
+            }
+            if (diameterCount_ >= kDiameterFrames || bandMm) {
+                byBand_ = bandMm.has_value();
+                diameterBeforeMm_ =
+                    bandMm ? *bandMm : median(diameters_, static_cast<std::size_t>(diameterCount_));
                 if (byBand_) {
                     kLog.log(log::Level::Info,
                              "IJV test: the vessel %.1f mm deep shows on %d of %d frames; measuring its band",
@@ -549,26 +554,23 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
         case Phase::Settle:
             if (image_ && in.tS - phaseS_ > kSettleS) {
                 ++framesSeen_;
-                if (byBand_) {
-                    unconfirmed_[static_cast<std::size_t>(unconfirmedCount_++)] =
-                        image_->followedDiameterMm.value_or(0.0);
-                } else if (isFollowed(*image_)) {
+                if (!byBand_ && isFollowed(*image_)) {
                     diameters_[static_cast<std::size_t>(diameterCount_++)] = image_->diameterMm;
                 } else {
                     // Not a vessel under the press: a collapsed vein leaves no band there, or a sliver; an
                     // artery whose wall band the flattened vein beside it darkens still leaves its lumen.
                     // (The band's diameter is the analysis' first contour, before its growth: a little
-                    // smaller, so only used when no frame showed the vessel.)
+                    // smaller, so only used when no frame showed the vessel, or on every frame where the
+                    // test measures on the band.)
                     unconfirmed_[static_cast<std::size_t>(unconfirmedCount_++)] =
                         followDepthMm_ ? image_->followedDiameterMm.value_or(0.0) : 0.0;
                 }
             }
             if (framesSeen_ >= kPressedFrames) {
                 const double after =
-                    byBand_               ? median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_))
-                    : diameterCount_ >= 2 ? median(diameters_, static_cast<std::size_t>(diameterCount_))
-                    : unconfirmedCount_   ? median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_))
-                                          : 0.0;
+                    diameterCount_ >= 2 ? median(diameters_, static_cast<std::size_t>(diameterCount_))
+                    : unconfirmedCount_ ? median(unconfirmed_, static_cast<std::size_t>(unconfirmedCount_))
+                                        : 0.0;
                 ijvChange_ = diameterBeforeMm_ > 0.0 ? (diameterBeforeMm_ - after) / diameterBeforeMm_ : 1.0;
                 ijvAfterMm_ = after;
                 setPhase(Phase::Release);
@@ -1096,9 +1098,7 @@ void ProbeSequence::resumeFromImage(double tS) {
         anglesTried_ = 0;
         beginCcaSearch(tS, false);
     } else if (fresh && newest_->tissueVisible) {
-        path_.clear();
-        path_.add(cmd_);
-        pathDropMm_ = 0.0;
+        restartPath(cmd_);
         enter(State::SurfacePath, tS, "joystick handed back in contact: recording the surface path");
         setPhase(Phase::Up);
     } else {
