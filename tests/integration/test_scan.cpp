@@ -89,10 +89,10 @@ class TestScan : public QObject {
                 transitions.push_back(state);
                 continue;
             }
-            for (const char* key :
-                 {"frame", "t", "ok", "vessel", "clear", "diameter_mm", "intima", "double_line",
-                  "chord_curvature", "depth_mm", "followed_depth_mm", "contact", "true_plane_offset_mm",
-                  "true_axis_y_mm", "true_plane_angle_deg", "no_vessel", "true_indentation_mm"}) {
+            for (const char* key : {"frame", "t", "ok", "vessel", "clear", "diameter_mm", "intima",
+                                    "double_line", "chord_curvature", "depth_mm", "followed_depth_mm",
+                                    "followed_is_vessel", "contact", "true_plane_offset_mm", "true_axis_y_mm",
+                                    "true_plane_angle_deg", "no_vessel", "true_indentation_mm"}) {
                 QVERIFY2(j.contains(key), key);
             }
             ++frames;

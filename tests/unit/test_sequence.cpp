@@ -386,6 +386,17 @@ private slots:
         QVERIFY(std::abs(angle - 1.5 * 7.5 / kR) < 1e-6);
         QVERIFY(std::abs(path.mmPerUnit(1.5) - 7.5) < 0.1);
         QCOMPARE(path.at(-1.0).translation(), path.at(0.0).translation());  // clamped to the path
+        // Continued: within the path as at(); beyond its ends along their tangents, turning on as the last
+        // stretch turned, and on this convex neck above the skin.
+        QVERIFY(path.continued(1.5).isApprox(mid, 1e-12));
+        for (const auto& [s, end, inward] : {std::tuple{4.0, 3, 2}, std::tuple{-1.0, 0, 1}}) {
+            const Eigen::Isometry3d beyond = path.continued(s);
+            const Eigen::Vector3d expected = 2.0 * path.at(end).translation() - path.at(inward).translation();
+            QVERIFY((beyond.translation() - expected).norm() < 1e-9);
+            QVERIFY(beyond.translation().norm() > kR);
+            const double turned = Eigen::AngleAxisd(beyond.linear()).angle();
+            QVERIFY2(std::abs(turned - std::abs(s) * 7.5 / kR) < 1e-6, qPrintable(QString::number(turned)));
+        }
     }
 
     void paramsHaveThePapersDefaults() {
@@ -511,14 +522,18 @@ private slots:
 
     // Held, only the identified vessel counts: another lumen under the probe at another depth (the IJV a head
     // turn brings in) is the artery lost, and the CCA search runs again; the artery itself keeps the hold.
+    // After a head turn another lumen can come under the probe; the artery may still show on a frame now
+    // and then (a sliver of it at its depth), which does not keep the hold.
     void aHoldCountsOnlyTheIdentifiedVessel_data() {
-        QTest::addColumn<bool>("followed");
+        QTest::addColumn<int>("arteryEvery");  // frames: one in this many shows the artery (0: none)
         QTest::addColumn<State>("expected");
-        QTest::newRow("the identified artery") << true << State::Holding;
-        QTest::newRow("another lumen, 5 mm shallower") << false << State::CcaSearch;
+        QTest::newRow("the identified artery") << 1 << State::Holding;
+        QTest::newRow("the artery on one frame in two") << 2 << State::Holding;
+        QTest::newRow("another lumen, 5 mm shallower") << 0 << State::CcaSearch;
+        QTest::newRow("another lumen, the artery on one frame in five") << 5 << State::CcaSearch;
     }
     void aHoldCountsOnlyTheIdentifiedVessel() {
-        QFETCH(bool, followed);
+        QFETCH(int, arteryEvery);
         QFETCH(State, expected);
         Script s;
         s.reachCcaSearch();
@@ -526,7 +541,11 @@ private slots:
         s.runUntil(State::Holding, 120.0, [&] { return s.vesselFrame(); });
         QCOMPARE(s.seq.state(), State::Holding);
         QVERIFY(s.seq.followDepthMm());
-        s.runUntil(State::CcaSearch, 3.0, [&] { return s.vesselFrame(followed ? 15.0 : 10.0, followed); });
+        int frames = 0;
+        s.runUntil(State::CcaSearch, 3.0, [&] {
+            const bool artery = arteryEvery > 0 && frames++ % arteryEvery == 0;
+            return s.vesselFrame(artery ? 15.0 : 10.0, artery);
+        });
         QCOMPARE(s.seq.state(), expected);
     }
 
@@ -602,6 +621,60 @@ private slots:
         QCOMPARE(s.seq.state(), expected);
         QVERIFY2(std::string(s.seq.lastReason()).find(after.toStdString()) != std::string::npos,
                  s.seq.lastReason());
+    }
+
+    // The artery lost from the hold, the neck may have carried it past the path's ends (a head turn moves it
+    // round the neck by millimetres): the search reaches lost_search_reach_mm either side of where it was
+    // (where the IJV test pressed it), past an end along its tangent where that end is nearer. The skin here
+    // is flat, and the robot measures the contact force: the path is straight.
+    void aLostArteryIsSearchedRoundWhereItWas_data() {
+        QTest::addColumn<double>("reachMm");
+        QTest::newRow("10 mm either side") << 10.0;
+        QTest::newRow("the path alone") << 0.0;
+    }
+    void aLostArteryIsSearchedRoundWhereItWas() {
+        QFETCH(double, reachMm);
+        SequenceParams p;
+        p.lostSearchReachMm = reachMm;
+        Script s(p);
+        s.skinZ = 80.0;
+        s.seq.start(s.t);
+        s.runUntil(State::CcaSearch, 60.0, [&] { return s.image(false); });
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        const SurfacePath& path = s.seq.surfacePath();
+        QCOMPARE(path.size(), 4);
+        const Eigen::Vector3d origin = path.at(0.0).translation();
+        const double lengthMm = (path.at(path.end()).translation() - origin).norm();
+        const Eigen::Vector3d along = (path.at(path.end()).translation() - origin) / lengthMm;
+        s.runUntil(State::IjvTest, 120.0, [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), State::IjvTest);
+        const double arteryMm = (s.setpoint.translation() - origin).dot(along);
+        s.runUntil(State::Holding, 120.0, [&] { return s.vesselFrame(); });
+        QCOMPARE(s.seq.state(), State::Holding);
+        s.runUntil(State::CcaSearch, 3.0, [&] { return s.image(true); });  // the artery is lost
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        // One way to the search's end, then back to the other, where the deeper image's scan begins.
+        std::array<double, 2> turnsMm{};
+        for (int leg = 0; leg < 2; ++leg) {
+            const std::size_t before = s.seq.transitions().size();
+            for (int k = 0; k < static_cast<int>(60.0 / kCycleS) && s.seq.transitions().size() == before;
+                 ++k) {
+                (void)s.cycle(k % 10 == 0 ? std::optional<ImageFeedback>(s.image(true)) : std::nullopt);
+            }
+            QVERIFY2(std::string(s.seq.lastReason()).find(leg == 0 ? "scanning back" : "50 mm deep") !=
+                         std::string::npos,
+                     s.seq.lastReason());
+            turnsMm[static_cast<std::size_t>(leg)] = (s.setpoint.translation() - origin).dot(along);
+        }
+        const double lowMm = std::min(turnsMm[0], turnsMm[1]);
+        const double highMm = std::max(turnsMm[0], turnsMm[1]);
+        // Here the artery lies nearer one end than the reach, and further from the other.
+        QVERIFY2((arteryMm + reachMm > lengthMm) != (arteryMm - reachMm < 0.0) || reachMm == 0.0,
+                 qPrintable(QString("%1 of %2 mm").arg(arteryMm).arg(lengthMm)));
+        QVERIFY2(std::abs(lowMm - std::min(0.0, arteryMm - reachMm)) < 0.5,
+                 qPrintable(QString::number(lowMm)));
+        QVERIFY2(std::abs(highMm - std::max(lengthMm, arteryMm + reachMm)) < 0.5,
+                 qPrintable(QString("%1, the path %2 mm").arg(highMm).arg(lengthMm)));
     }
 
     // A breath lifts the neck along the patient's anterior, here 25 degrees from the beam towards the probe's

@@ -77,6 +77,7 @@ public:
                                    {"tissue_along_mm", f.tissueAlongMm ? nlohmann::json(*f.tissueAlongMm)
                                                                        : nlohmann::json(nullptr)},
                                    {"followed_depth_mm", f.followedDiameterMm ? f.followedDepthMm : -1.0},
+                                   {"followed_is_vessel", f.followedIsVessel},
                                    {"contact", f.tissueVisible},
                                    {"true_plane_offset_mm", std::abs(axisAcrossMm)},
                                    {"true_axis_y_mm", axisAcrossMm},

@@ -180,11 +180,12 @@ void ProbeSequence::restartPath(const Eigen::Isometry3d& first) {
     path_.clear();
     path_.add(first);
     pathDropMm_ = 0.0;
+    lostAtS_.reset();
 }
 
 Eigen::Isometry3d ProbeSequence::pathPose(double s) const {
     const Eigen::Isometry3d pressed =
-        translated(path_.at(s), {0.0, 0.0, params_.scanIndentationMm + pathDropMm_});
+        translated(path_.continued(s), {0.0, 0.0, params_.scanIndentationMm + pathDropMm_});
     return rotated(rotated(pressed, Eigen::Vector3d::UnitZ(), yawRad_), Eigen::Vector3d::UnitY(), tiltRad_);
 }
 
@@ -360,9 +361,19 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
         }
         return;
     }
-    const double endS = scanDirection_ < 0.0 ? 0.0 : path_.end();
+    // The artery lost, the neck may have carried it past the path's ends (hard0001 on the hard 120's third
+    // draw: a head turn took it 4.7 mm round, 7.6 mm from the end the path ran to, the plane at that end
+    // still 3.8 mm from the axis). The search then reaches lost_search_reach_mm either side of where the
+    // artery was, past the ends along their tangents where needed; only there, as the scans past them cost
+    // the time budget (scanning 10 mm past both ends, four runs that had recovered within it ran out).
+    // (Ours.)
+    const double reachMm = lostAtS_ ? params_.lostSearchReachMm : 0.0;
+    const double lostS = lostAtS_.value_or(0.0);
+    const double firstS = std::min(0.0, lostS - reachMm / path_.mmPerUnit(lostS));
+    const double lastS = std::max(path_.end(), lostS + reachMm / path_.mmPerUnit(lostS));
+    const double endS = scanDirection_ < 0.0 ? firstS : lastS;
     pathS_ += scanDirection_ * params_.scanSpeedMmS * dtS_ / path_.mmPerUnit(pathS_);
-    pathS_ = std::clamp(pathS_, 0.0, path_.end());
+    pathS_ = std::clamp(pathS_, firstS, lastS);
     (void)moveToward(pathPose(pathS_), 2.0 * params_.scanSpeedMmS, kTurnRadS);
     const bool usable = image_ && in.tS - phaseS_ > params_.maxResultAgeS;
     if (phase_ == Phase::Sweep && usable) {
@@ -514,7 +525,8 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 // The skin here is the path's contact pose: the press and the limiter's indentation limit
                 // count from it.
                 {
-                    const Eigen::Isometry3d skin = translated(path_.at(pathS_), {0.0, 0.0, pathDropMm_});
+                    const Eigen::Isometry3d skin =
+                        translated(path_.continued(pathS_), {0.0, 0.0, pathDropMm_});
                     skin_ = motion::SkinContact{.pointMm = skin.translation(),
                                                 .outwardNormal = -skin.linear().col(2)};
                     skinOut_ = skin_;
@@ -806,6 +818,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 // along the path, either way, as from a lost hold. (Ours.)
                 beginCcaSearch(in.tS, false, "the artery left the image");
                 scanBack_ = true;
+                lostAtS_ = pathS_;
                 return;
             }
             if (!peak && recentred_ < kMaxRecentres) {
@@ -998,8 +1011,11 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     }
     // Only the identified vessel counts: after a head turn another lumen (the IJV beside the artery) can come
     // under the probe at another depth, and holding on it would be holding on the wrong vessel.
+    // A frame that shows it takes one off the count of frames without it, rather than clearing it: on
+    // a vein after a head turn a sliver of the artery at its depth showed on one frame in four or five, and
+    // each cleared the count (hard0001 on the hard 120's third draw held the vein to the end).
     const bool seen = isFollowed(*image_);
-    lostFrames_ = seen ? 0 : lostFrames_ + 1;
+    lostFrames_ = seen ? std::max(0, lostFrames_ - 1) : lostFrames_ + 1;
     if (image_->tissueAlongMm) {
         heldSlideMm_[heldSlides_ % heldSlideMm_.size()] = *image_->tissueAlongMm;
         heldSlideS_[heldSlides_++ % heldSlideS_.size()] = image_->frameS;
@@ -1056,6 +1072,7 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
         anglesTried_ = 0;
         beginCcaSearch(in.tS, false);
         scanBack_ = true;
+        lostAtS_ = pathS_;
     } else if (lowFrames_ >= params_.holdLowFrames || narrowed || moved || faded || slid) {
         beginIntimaSearch(in.tS, narrowed ? "the lumen narrowed"
                                  : moved  ? "the artery moved in the image"

@@ -44,12 +44,32 @@ Eigen::Isometry3d SurfacePath::at(double s) const {
     return pose;
 }
 
+Eigen::Isometry3d SurfacePath::continued(double s) const {
+    if (count_ < 2 || (s >= 0.0 && s <= end())) {
+        return at(s);
+    }
+    const bool past = s > end();
+    const auto endPoint = static_cast<std::size_t>(past ? count_ - 1 : 0);
+    const auto inward = static_cast<std::size_t>(past ? count_ - 2 : 1);
+    const double beyond = past ? s - end() : -s;  // in units of s, > 0
+    const Eigen::Isometry3d& e = points_[endPoint];
+    const Eigen::Isometry3d& n = points_[inward];
+    // The turn from the neighbour to the end, continued in proportion.
+    const Eigen::AngleAxisd turn(Eigen::Quaterniond(n.linear()).inverse() * Eigen::Quaterniond(e.linear()));
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = e.linear() * Eigen::AngleAxisd(beyond * turn.angle(), turn.axis()).toRotationMatrix();
+    pose.translation() = e.translation() + beyond * (e.translation() - n.translation());
+    return pose;
+}
+
 double SurfacePath::mmPerUnit(double s) const {
     if (count_ < 2) {
         return 1.0;
     }
-    const double a = std::clamp(s - 0.05, 0.0, end());
-    const double b = std::clamp(s + 0.05, 0.0, end());
+    // Beyond the ends (continued) the end's rate holds.
+    const double within = std::clamp(s, 0.0, end());
+    const double a = std::clamp(within - 0.05, 0.0, end());
+    const double b = std::clamp(within + 0.05, 0.0, end());
     return b > a ? std::max(1e-3, (at(b).translation() - at(a).translation()).norm() / (b - a)) : 1.0;
 }
 

@@ -95,6 +95,8 @@ public:
     [[nodiscard]] int bestIntimaScore() const noexcept { return bestScore_; }
     [[nodiscard]] std::optional<double> firstHoldS() const noexcept { return firstHoldS_; }
     [[nodiscard]] const SequenceParams& params() const noexcept { return params_; }
+    /// The surface path recorded (T_base_probe at the skin; empty before the surface path state).
+    [[nodiscard]] const SurfacePath& surfacePath() const noexcept { return path_; }
     /// The scan the partial-CCA locus should belong to: the analysis restarts its tracking when it changes.
     [[nodiscard]] std::uint32_t scanEpoch() const noexcept { return scanEpoch_; }
     /// The depth (mm below the face) of the vessel the analysis should follow: the one the IJV test is
@@ -211,6 +213,8 @@ private:
     int yawIndex_ = 0;
     int anglesTried_ = 0;
     bool scanBack_ = false;  ///< after a lost hold: the path is scanned both ways before the next angle
+    std::optional<double>
+        lostAtS_;  ///< where along the path the artery was lost (the search reaches round it)
     double yawRad_ = 0.0;
     std::uint32_t scanEpoch_ = 0;
     /// Rejected IJVs: the path parameter span over which each was seen crossing it, and its depth. A vessel

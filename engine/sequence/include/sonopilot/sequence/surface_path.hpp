@@ -21,7 +21,10 @@ public:
     /// The pose at s (clamped to the path): positions by a Catmull-Rom spline through the points, so the
     /// path bends with the neck; orientations by slerp between neighbouring points.
     [[nodiscard]] Eigen::Isometry3d at(double s) const;
-    /// Path length per unit of s near s, in mm.
+    /// The pose at s, within the path as `at`, and beyond its ends continued along the end's tangent, turning
+    /// as the last stretch turned: on a convex neck that line runs above the skin, never into it.
+    [[nodiscard]] Eigen::Isometry3d continued(double s) const;
+    /// Path length per unit of s near s, in mm; beyond the ends, the end's.
     [[nodiscard]] double mmPerUnit(double s) const;
 
 private:
