@@ -82,11 +82,15 @@ private slots:
         QTest::addColumn<int>("expectGainSign");  // of the overall change: -1 or +1; 0: either
         QTest::addColumn<bool>("expectTgcUp");
         QTest::addColumn<bool>("expectCap");  // the deep band needs more than the lift cap allows
-        QTest::newRow("dim preset, -12 dB") << -12.0 << 0.6 << 1 << false << false;
-        QTest::newRow("bright preset, +10 dB") << 10.0 << 0.6 << -1 << false << false;
-        QTest::newRow("attenuation 0.75 dB/cm/MHz") << 0.0 << 0.75 << 0 << true << false;
-        QTest::newRow("attenuation 1.0 dB/cm/MHz") << 0.0 << 1.0 << 0 << true << false;
-        QTest::newRow("attenuation 1.2 dB/cm/MHz, beyond the cap") << 0.0 << 1.2 << 0 << true << true;
+        QTest::addColumn<double>("maxLiftDb");
+        const double cap = ultrasound::AutoGainParams{}.maxLiftDb;
+        QTest::newRow("dim preset, -12 dB") << -12.0 << 0.6 << 1 << false << false << cap;
+        QTest::newRow("bright preset, +10 dB") << 10.0 << 0.6 << -1 << false << false << cap;
+        QTest::newRow("attenuation 0.75 dB/cm/MHz") << 0.0 << 0.75 << 0 << true << false << cap;
+        QTest::newRow("attenuation 1.0 dB/cm/MHz") << 0.0 << 1.0 << 0 << true << false << cap;
+        QTest::newRow("attenuation 1.2 dB/cm/MHz") << 0.0 << 1.2 << 0 << true << false << cap;
+        QTest::newRow("attenuation 1.2 dB/cm/MHz, beyond a 16 dB cap")
+            << 0.0 << 1.2 << 0 << true << true << 16.0;
     }
     void bringsTissueToTheTarget() {
         QFETCH(double, presetGainDb);
@@ -94,12 +98,14 @@ private slots:
         QFETCH(int, expectGainSign);
         QFETCH(bool, expectTgcUp);
         QFETCH(bool, expectCap);
+        QFETCH(double, maxLiftDb);
         sim::Subject s;
         s.gainDb = presetGainDb;
         s.attenuationDbCmMhz = attenuation;
         sim::SimUltrasoundSource source(s);
         source.setProbePose(sim::probeOverCca(s, 0.0, -2.0));
-        const ultrasound::AutoGainParams p;
+        ultrasound::AutoGainParams p;
+        p.maxLiftDb = maxLiftDb;
         sim::SimUltrasoundSource untouched(s);
         untouched.setProbePose(sim::probeOverCca(s, 0.0, -2.0));
         ultrasound::AutoGain none(ultrasound::AutoGainParams{.enabled = false});

@@ -424,7 +424,7 @@ const Schema& Schema::builtin() {
             "Auto gain: frames of each touch of the skin it does not measure (the face settling in)."));
         s.add(integer("ultrasound.auto_gain_average_frames", 3, 1, 20,
                       "Auto gain: frames whose tissue levels are averaged for each step."));
-        s.add(number("ultrasound.auto_gain_max_lift_db", 16.0, 0.0, 40.0,
+        s.add(number("ultrasound.auto_gain_max_lift_db", 20.0, 0.0, 40.0,
                      "Auto gain: most gain it adds or takes at any depth, over the scanner's preset (more "
                      "lifts the receiver's noise into the lumen)."));
         s.add({.key = "ultrasound.auto_frequency",

@@ -62,11 +62,13 @@ struct AutoGainParams {
     double maxStepDb = 12.0;
     /// |gain + TGC x depth| over the image area of the frame measured, over the preset. More lifts the
     /// receiver's noise into the lumen (at +16 dB its mean shows near grey 23 where the preset shows it
-    /// black, at +24 dB near grey 50). On the first 60 hard subjects 12 dB held 21, 16 dB 25 and 20 dB 23.
+    /// black, at +24 dB near grey 50). On the first 60 hard subjects 12 dB held 21, 16 dB 25 and 20 dB 23,
+    /// before the analysis took the noise out of the wall ratio; with it, and the sequence since, 20 dB holds
+    /// the hard 120 391 times over four draws against 380 at 16 dB (the default 100 99 either way).
     /// Where the deep part is still black the area found ends early, and the lift below it may grow past the
     /// cap (capping at the frame's bottom instead cost a default subject, whose dim deep tissue it
     /// brightened).
-    double maxLiftDb = 16.0;
+    double maxLiftDb = 20.0;
     /// Step the transmit frequency down where the artery's band is at the noise (the scanner must offer
     /// frequencies: setFrequencies).
     bool stepFrequency = true;
