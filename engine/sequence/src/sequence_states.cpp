@@ -365,8 +365,8 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
     // draw: a head turn took it 4.7 mm round, 7.6 mm from the end the path ran to, the plane at that end
     // still 3.8 mm from the axis). The search then reaches lost_search_reach_mm either side of where the
     // artery was, past the ends along their tangents where needed; only there, as the scans past them cost
-    // the time budget (scanning 10 mm past both ends, four runs that had recovered within it ran out).
-    // (Ours.)
+    // the time budget (scanning 10 mm past both ends ran hard0020 and hard0092 of the test's draw out of
+    // it). (Ours.)
     const double reachMm = lostAtS_ ? params_.lostSearchReachMm : 0.0;
     const double lostS = lostAtS_.value_or(0.0);
     const double firstS = std::min(0.0, lostS - reachMm / path_.mmPerUnit(lostS));
@@ -453,6 +453,12 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
         // the artery was crossed at an angle: either way, the next search angle.
         beginCcaSearch(in.tS, true);
     }
+}
+
+void ProbeSequence::searchForLostArtery(double tS, const char* why) {
+    beginCcaSearch(tS, false, why);
+    scanBack_ = true;
+    lostAtS_ = pathS_;
 }
 
 bool ProbeSequence::isFollowed(const ImageFeedback& f) const {
@@ -816,9 +822,7 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
                 // (a head turn carried it off), and scanning here again finds nothing, or another vessel
                 // (hard0049: four z passes, 14 s, with only a vein above it in view). Back to the search
                 // along the path, either way, as from a lost hold. (Ours.)
-                beginCcaSearch(in.tS, false, "the artery left the image");
-                scanBack_ = true;
-                lostAtS_ = pathS_;
+                searchForLostArtery(in.tS, "the artery left the image");
                 return;
             }
             if (!peak && recentred_ < kMaxRecentres) {
@@ -1070,9 +1074,7 @@ void ProbeSequence::runHolding(const SequenceInput& in) {
     lowFrames_ = low ? lowFrames_ + 1 : (seen ? 0 : lowFrames_);
     if (lostFrames_ >= params_.lostCcaFrames) {
         anglesTried_ = 0;
-        beginCcaSearch(in.tS, false);
-        scanBack_ = true;
-        lostAtS_ = pathS_;
+        searchForLostArtery(in.tS, nullptr);
     } else if (lowFrames_ >= params_.holdLowFrames || narrowed || moved || faded || slid) {
         beginIntimaSearch(in.tS, narrowed ? "the lumen narrowed"
                                  : moved  ? "the artery moved in the image"

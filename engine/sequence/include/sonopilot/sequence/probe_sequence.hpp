@@ -138,6 +138,9 @@ private:
     bool moveToward(const Eigen::Isometry3d& goal, double mmPerS, double radPerS);
     /// `why`, where given, begins the transition's reason (it ends with the scan's angle).
     void beginCcaSearch(double tS, bool nextAngle, const char* why = nullptr);
+    /// The artery lost (from the hold, or out of the intima search's image): the search at the same angle,
+    /// both ways along the path, reaching round where the artery was (lostAtS_).
+    void searchForLostArtery(double tS, const char* why);
     /// From the IJV test, a hand-back, or the hold; `why` names the hold's cause where it was not the intima
     /// score falling (the lumen narrowed, the artery moved in the image).
     void beginIntimaSearch(double tS, const char* why = nullptr);
