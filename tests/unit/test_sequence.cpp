@@ -184,6 +184,22 @@ struct Script {
         const double searchS = t;
         runUntil(State::IjvTest, 120.0, [&] { return scene(t - searchS); });
     }
+    // A straight path: where it starts, its direction and its length.
+    struct Line {
+        Eigen::Vector3d origin;
+        Eigen::Vector3d along;
+        double lengthMm = 0.0;
+    };
+    // On flat skin, found by force, to the CCA search: the path is straight.
+    Line reachCcaSearchOnFlatSkin() {
+        skinZ = 80.0;
+        seq.start(t);
+        runUntil(State::CcaSearch, 60.0, [&] { return image(false); });
+        const SurfacePath& path = seq.surfacePath();
+        const Eigen::Vector3d origin = path.at(0.0).translation();
+        const Eigen::Vector3d chord = path.at(path.end()).translation() - origin;
+        return {origin, chord.normalized(), chord.norm()};
+    }
     // On to the intima search on a clear 7 mm artery 15 mm deep, which shows wherever the probe scans.
     void reachIntimaSearch() {
         reachCcaSearch();
@@ -625,27 +641,20 @@ private slots:
 
     // The artery lost from the hold, the neck may have carried it past the path's ends (a head turn moves it
     // round the neck by millimetres): the search reaches lost_search_reach_mm either side of where it was
-    // (where the IJV test pressed it), past an end along its tangent where that end is nearer. The skin here
-    // is flat, and the robot measures the contact force: the path is straight.
+    // (where the IJV test pressed it), past an end along its tangent where that end is nearer.
     void aLostArteryIsSearchedRoundWhereItWas_data() {
         QTest::addColumn<double>("reachMm");
         QTest::newRow("10 mm either side") << 10.0;
-        QTest::newRow("the path alone") << 0.0;
+        QTest::newRow("the path and its overscan alone") << 0.0;
     }
     void aLostArteryIsSearchedRoundWhereItWas() {
         QFETCH(double, reachMm);
         SequenceParams p;
         p.lostSearchReachMm = reachMm;
         Script s(p);
-        s.skinZ = 80.0;
-        s.seq.start(s.t);
-        s.runUntil(State::CcaSearch, 60.0, [&] { return s.image(false); });
+        const auto [origin, along, lengthMm] = s.reachCcaSearchOnFlatSkin();
         QCOMPARE(s.seq.state(), State::CcaSearch);
-        const SurfacePath& path = s.seq.surfacePath();
-        QCOMPARE(path.size(), 4);
-        const Eigen::Vector3d origin = path.at(0.0).translation();
-        const double lengthMm = (path.at(path.end()).translation() - origin).norm();
-        const Eigen::Vector3d along = (path.at(path.end()).translation() - origin) / lengthMm;
+        QCOMPARE(s.seq.surfacePath().size(), 4);
         s.runUntil(State::IjvTest, 120.0, [&] { return s.vesselFrame(); });
         QCOMPARE(s.seq.state(), State::IjvTest);
         const double arteryMm = (s.setpoint.translation() - origin).dot(along);
@@ -671,10 +680,48 @@ private slots:
         // Here the artery lies nearer one end than the reach, and further from the other.
         QVERIFY2((arteryMm + reachMm > lengthMm) != (arteryMm - reachMm < 0.0) || reachMm == 0.0,
                  qPrintable(QString("%1 of %2 mm").arg(arteryMm).arg(lengthMm)));
+        // Every search scans path_overscan_mm past the end, the lost artery's at least its reach round it.
         QVERIFY2(std::abs(lowMm - std::min(0.0, arteryMm - reachMm)) < 0.5,
                  qPrintable(QString::number(lowMm)));
-        QVERIFY2(std::abs(highMm - std::max(lengthMm, arteryMm + reachMm)) < 0.5,
+        QVERIFY2(std::abs(highMm - std::max(lengthMm + p.pathOverscanMm, arteryMm + reachMm)) < 0.5,
                  qPrintable(QString("%1, the path %2 mm").arg(highMm).arg(lengthMm)));
+    }
+
+    // The surface path's four points span 22.5 mm from where the probe started, and an artery may lie just
+    // beyond the last (hard0108 of the hard 120: its axis 1.8 mm past the end). Every search scans
+    // path_overscan_mm past the end: a 5 mm artery whose axis lies 3 mm past the end is crossed, and
+    // pressed within half a millimetre of its axis; on the path alone it never shows.
+    void anArteryJustPastThePathsEndIsCrossed_data() {
+        QTest::addColumn<double>("overscanMm");
+        QTest::addColumn<bool>("crossed");
+        QTest::newRow("the default overscan") << SequenceParams{}.pathOverscanMm << true;
+        QTest::newRow("the path alone") << 0.0 << false;
+    }
+    void anArteryJustPastThePathsEndIsCrossed() {
+        QFETCH(double, overscanMm);
+        QFETCH(bool, crossed);
+        constexpr double kRadiusMm = 2.5;
+        SequenceParams p;
+        p.pathOverscanMm = overscanMm;
+        Script s(p);
+        const auto [origin, along, lengthMm] = s.reachCcaSearchOnFlatSkin();
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        const double arteryMm = lengthMm + 3.0;
+        const auto fromAxisMm = [&] { return (s.setpoint.translation() - origin).dot(along) - arteryMm; };
+        s.runUntil(State::IjvTest, 40.0, [&] {
+            const double u = fromAxisMm();
+            if (std::abs(u) >= 0.9 * kRadiusMm) {
+                return s.image(true);
+            }
+            ImageFeedback f = s.vesselFrame();
+            f.diameterMm = 2.0 * std::sqrt(kRadiusMm * kRadiusMm - u * u);
+            f.followedDiameterMm = f.diameterMm;
+            return f;
+        });
+        QCOMPARE(s.seq.state() == State::IjvTest, crossed);
+        if (crossed) {
+            QVERIFY2(std::abs(fromAxisMm()) < 0.5, qPrintable(QString::number(fromAxisMm())));
+        }
     }
 
     // A breath lifts the neck along the patient's anterior, here 25 degrees from the beam towards the probe's

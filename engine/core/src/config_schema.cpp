@@ -95,6 +95,10 @@ void addSequenceKeys(Schema& s) {
     s.add(number("sequence.max_path_drop_mm", 4.0, 0.0, 10.0,
                  "CCA search: the path is lowered along the beam by this at most where the probe is off the "
                  "skin (our addition; 0: never lowered)."));
+    s.add(number("sequence.path_overscan_mm", 4.0, 0.0, 15.0,
+                 "CCA search: every scan along the path goes this far past its end (the last surface point, "
+                 "nearest the midline), along its tangent, for an artery just beyond it (our addition; 0: "
+                 "the path alone)."));
     s.add(number("sequence.lost_search_reach_mm", 10.0, 0.0, 30.0,
                  "CCA search after the artery was lost (a head turn carries it round the neck): the search "
                  "reaches at least this far either side of where it was, past the path's ends along their "

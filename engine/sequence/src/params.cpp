@@ -29,6 +29,7 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.noContactForceN = n("sequence.no_contact_force_n");
     p.maxPathDropMm = n("sequence.max_path_drop_mm");
     p.lostSearchReachMm = n("sequence.lost_search_reach_mm");
+    p.pathOverscanMm = n("sequence.path_overscan_mm");
     p.ijvLightForceN = n("sequence.ijv_light_force_n");
     p.maxCcaDiameterMm = n("sequence.max_cca_diameter_mm");
     p.ijvChangeThreshold = n("sequence.ijv_change_threshold");

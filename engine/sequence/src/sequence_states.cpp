@@ -367,10 +367,19 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
     // artery was, past the ends along their tangents where needed; only there, as the scans past them cost
     // the time budget (scanning 10 mm past both ends ran hard0020 and hard0092 of the test's draw out of
     // it). (Ours.)
+    // Every search also scans path_overscan_mm past the path's end, its last point, the one nearest the
+    // midline: the four points span 22.5 mm forward from where the probe started, 10-20 mm lateral to the
+    // artery, and the forward steps travel less than that along the skin where the probe tilts. An artery
+    // just past the end was crossed only at its edge (hard0108: the end 1.8 mm from the axis, a clear section
+    // on five frames as a sweep turned there, no widest, retracted on three draws of four). Not past the
+    // start, which lies lateral to the artery by the set-up: 4 mm past both ends held 387 of the hard 120's
+    // four draws against 391, the time spent there running others out of the budget; past the end alone 397.
+    // (Ours.)
     const double reachMm = lostAtS_ ? params_.lostSearchReachMm : 0.0;
     const double lostS = lostAtS_.value_or(0.0);
     const double firstS = std::min(0.0, lostS - reachMm / path_.mmPerUnit(lostS));
-    const double lastS = std::max(path_.end(), lostS + reachMm / path_.mmPerUnit(lostS));
+    const double lastS = std::max(path_.end() + params_.pathOverscanMm / path_.mmPerUnit(path_.end()),
+                                  lostS + reachMm / path_.mmPerUnit(lostS));
     const double endS = scanDirection_ < 0.0 ? firstS : lastS;
     pathS_ += scanDirection_ * params_.scanSpeedMmS * dtS_ / path_.mmPerUnit(pathS_);
     pathS_ = std::clamp(pathS_, firstS, lastS);

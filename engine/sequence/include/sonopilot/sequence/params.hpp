@@ -32,6 +32,7 @@ struct SequenceParams {
     double contactForceN = 2.0;   ///< a force this high says skin contact too, where the image does not
     double noContactForceN = 0.1;     ///< CCA search: a measured force under this is off the skin
     double maxPathDropMm = 4.0;       ///< and the path is lowered along the beam by this at most
+    double pathOverscanMm = 4.0;      ///< every search scans this far past the path's end
     double lostSearchReachMm = 10.0;  ///< a lost artery is searched at least this far either side of it
     double ijvLightForceN = 2.0;      ///< the IJV test measures the vessel no harder pressed than this
     double maxCcaDiameterMm = 12.0;   ///< a lumen wider than this at its widest is not the CCA (0: off)
