@@ -184,6 +184,17 @@ struct Script {
         const double searchS = t;
         runUntil(State::IjvTest, 120.0, [&] { return scene(t - searchS); });
     }
+    // A vessel `radiusMm` in radius whose axis lies `fromAxisMm` across the plane: its chord where the plane
+    // cuts it well inside its wall (`scale`: the chord's share left, under a press), tissue elsewhere.
+    ImageFeedback chordFrame(double fromAxisMm, double radiusMm, double scale = 1.0) {
+        if (std::abs(fromAxisMm) >= 0.9 * radiusMm) {
+            return image(true);
+        }
+        ImageFeedback f = vesselFrame();
+        f.diameterMm = scale * 2.0 * std::sqrt(radiusMm * radiusMm - fromAxisMm * fromAxisMm);
+        f.followedDiameterMm = f.diameterMm;
+        return f;
+    }
     // A straight path: where it starts, its direction and its length.
     struct Line {
         Eigen::Vector3d origin;
@@ -708,19 +719,53 @@ private slots:
         QCOMPARE(s.seq.state(), State::CcaSearch);
         const double arteryMm = lengthMm + 3.0;
         const auto fromAxisMm = [&] { return (s.setpoint.translation() - origin).dot(along) - arteryMm; };
-        s.runUntil(State::IjvTest, 40.0, [&] {
-            const double u = fromAxisMm();
-            if (std::abs(u) >= 0.9 * kRadiusMm) {
-                return s.image(true);
-            }
-            ImageFeedback f = s.vesselFrame();
-            f.diameterMm = 2.0 * std::sqrt(kRadiusMm * kRadiusMm - u * u);
-            f.followedDiameterMm = f.diameterMm;
-            return f;
-        });
+        s.runUntil(State::IjvTest, 40.0, [&] { return s.chordFrame(fromAxisMm(), kRadiusMm); });
         QCOMPARE(s.seq.state() == State::IjvTest, crossed);
         if (crossed) {
             QVERIFY2(std::abs(fromAxisMm()) < 0.5, qPrintable(QString::number(fromAxisMm())));
+        }
+    }
+
+    // The only vessel along the path narrows by 25% under the press (an artery pressed off its axis narrows
+    // so by the skin's slide; the IJV collapses): rejected at the 20% threshold, and excluded, so that no
+    // search angle finds a CCA. With the angles used up, the sequence goes back to it and searches its intima
+    // as the CCA's, where it changed by less than ijv_fallback_max_change; otherwise it retracts.
+    void theLeastCompressedVesselIsTakenOnceTheAnglesAreUsedUp_data() {
+        QTest::addColumn<double>("fallbackMaxChange");
+        QTest::addColumn<State>("ends");
+        QTest::newRow("the default") << SequenceParams{}.ijvFallbackMaxChange << State::IntimaSearch;
+        QTest::newRow("below the vessel's change") << 0.24 << State::Retracting;
+        QTest::newRow("never") << 0.0 << State::Retracting;
+    }
+    void theLeastCompressedVesselIsTakenOnceTheAnglesAreUsedUp() {
+        QFETCH(double, fallbackMaxChange);
+        QFETCH(State, ends);
+        constexpr double kRadiusMm = 3.5;
+        SequenceParams p;
+        p.ijvFallbackMaxChange = fallbackMaxChange;
+        Script s(p);
+        const auto [origin, along, lengthMm] = s.reachCcaSearchOnFlatSkin();
+        QCOMPARE(s.seq.state(), State::CcaSearch);
+        const auto fromMiddleMm = [&] {
+            return (s.setpoint.translation() - origin).dot(along) - 0.5 * lengthMm;  // the vessel's axis
+        };
+        std::optional<Eigen::Isometry3d> testFrom;  // where the IJV test began
+        s.runUntil(ends, 110.0, [&] {
+            testFrom = s.seq.state() != State::IjvTest ? std::nullopt
+                       : testFrom                      ? testFrom
+                                                       : std::optional(s.setpoint);
+            const bool pressed = testFrom && (testFrom->inverse() * s.setpoint).translation().z() > 3.0;
+            return s.chordFrame(fromMiddleMm(), kRadiusMm, pressed ? 0.75 : 1.0);
+        });
+        QCOMPARE(s.seq.state(), ends);
+        QCOMPARE(s.seq.ijvRejections(), 1);
+        if (ends == State::IntimaSearch) {
+            // Back where it was pressed, and following it.
+            QVERIFY2(std::abs(fromMiddleMm()) < 0.5, qPrintable(QString::number(fromMiddleMm())));
+            QVERIFY(s.seq.followDepthMm());
+        } else {
+            QVERIFY2(std::string(s.seq.lastReason()).find("search angles") != std::string::npos,
+                     s.seq.lastReason());
         }
     }
 

@@ -34,6 +34,7 @@ SequenceParams sequenceParamsFromConfig(const config::Config& c) {
     p.maxCcaDiameterMm = n("sequence.max_cca_diameter_mm");
     p.ijvChangeThreshold = n("sequence.ijv_change_threshold");
     p.maxIjvAttempts = i("sequence.max_ijv_attempts");
+    p.ijvFallbackMaxChange = n("sequence.ijv_fallback_max_change");
     p.ijvExclusionMm = n("sequence.ijv_exclusion_mm");
     p.intimaRangeMm = n("sequence.intima_range_mm");
     p.intimaSpeedMmS = n("sequence.intima_speed_mm_s");

@@ -127,6 +127,9 @@ void ProbeSequence::start(double tS) {
     ijvRejections_ = 0;
     ijvSinceCca_ = 0;
     exclusionCount_ = 0;
+    leastCompressed_.reset();
+    fallbackTaken_ = false;
+    toLeastCompressed_ = false;
     followDepthMm_.reset();
     avoidDepthMm_.reset();
     bestScore_ = 0;

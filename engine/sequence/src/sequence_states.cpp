@@ -303,7 +303,11 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
         }
     }
     if (!again && ++anglesTried_ > params_.maxSearchAngles) {
-        retractFor(tS, "no clear CCA section at %d search angles", params_.maxSearchAngles);
+        if (leastCompressed_ && !fallbackTaken_) {
+            returnToLeastCompressed(tS);
+        } else {
+            retractFor(tS, "no clear CCA section at %d search angles", params_.maxSearchAngles);
+        }
         return;
     }
     yawRad_ = yawFor(yawIndex_, params_.yawStepDeg);
@@ -317,6 +321,35 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
         enter(State::CcaSearch, tS, "%s%sscanning the path at %+.0f deg (angle %d of %d)%s", why ? why : "",
               why ? "; " : "", yawRad_ / kDeg, anglesTried_, params_.maxSearchAngles, partialNote);
     }
+    setPhase(Phase::ToStart);
+}
+
+void ProbeSequence::returnToLeastCompressed(double tS) {
+    // No CCA at any search angle, and a vessel was rejected as the IJV that narrowed by less than
+    // ijv_fallback_max_change under the press: back to it, at its angle and where it was pressed, and on to
+    // the intima search as the CCA (its own checks, and the hold's, judge it from there). The IJV collapses
+    // under the 7 mm press (it halves under 2-5 mm); an artery pressed a millimetre or more off its axis
+    // narrows by the skin's slide as the face goes down, the chord falling on its steep side: on the hard
+    // 120's test draw the arteries rejected so changed by 20-26%, the veins by 21% and more (nearly all by
+    // 32% or more), and hard0015, 0016 and 0104 retracted after rejecting their artery. Once per Start;
+    // retracting there instead gave up with the artery found. (Ours.)
+    fallbackTaken_ = true;
+    const LeastCompressed c = *leastCompressed_;
+    if (c.exclusion >= 0 && c.exclusion < exclusionCount_) {
+        exclusions_[static_cast<std::size_t>(c.exclusion)] =
+            exclusions_[static_cast<std::size_t>(--exclusionCount_)];
+    }
+    avoidDepthMm_.reset();
+    yawRad_ = c.yawRad;
+    pathS_ = c.s;
+    lostAtS_.reset();
+    followDepthMm_ = c.depthMm;
+    toLeastCompressed_ = true;
+    ++scanEpoch_;
+    enter(State::CcaSearch, tS,
+          "no clear CCA section at %d search angles: back to the vessel that changed least under the press "
+          "(%.0f%%), %.1f mm deep at %+.0f deg, as the CCA",
+          params_.maxSearchAngles, 100.0 * c.change, c.depthMm, c.yawRad / kDeg);
     setPhase(Phase::ToStart);
 }
 
@@ -337,6 +370,12 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
     }
     if (phase_ == Phase::ToStart || phase_ == Phase::None) {
         if (moveToward(pathPose(pathS_), params_.moveSpeedMmS, kTurnRadS)) {
+            if (toLeastCompressed_) {
+                toLeastCompressed_ = false;
+                ijvSinceCca_ = 0;
+                beginIntimaSearch(in.tS);
+                return;
+            }
             setPhase(Phase::Sweep);
         }
         return;
@@ -608,11 +647,21 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                 if (ijvChange_ > params_.ijvChangeThreshold) {
                     ++ijvRejections_;
                     ++ijvSinceCca_;
-                    if (exclusionCount_ < static_cast<int>(exclusions_.size())) {
+                    const int excludedAt =
+                        exclusionCount_ < static_cast<int>(exclusions_.size()) ? exclusionCount_ : -1;
+                    if (excludedAt >= 0) {
                         exclusions_[static_cast<std::size_t>(exclusionCount_++)] = {
                             .from = std::min(crossLoS_, crossHiS_),
                             .to = std::max(crossLoS_, crossHiS_),
                             .depthMm = followDepthMm_.value_or(crossDepthMm_)};
+                    }
+                    if (params_.ijvFallbackMaxChange > 0.0 && ijvChange_ < params_.ijvFallbackMaxChange &&
+                        (!leastCompressed_ || ijvChange_ < leastCompressed_->change)) {
+                        leastCompressed_ = LeastCompressed{.s = pathS_,
+                                                           .yawRad = yawRad_,
+                                                           .depthMm = followDepthMm_.value_or(crossDepthMm_),
+                                                           .change = ijvChange_,
+                                                           .exclusion = excludedAt};
                     }
                     // The vein is avoided, and no longer followed, in the search that follows.
                     avoidDepthMm_ = followDepthMm_.value_or(crossDepthMm_);

@@ -166,6 +166,7 @@ private:
     double applyPartialContact();
     void setPhase(Phase phase);
     /// A new surface path from `first`, not lowered.
+    void returnToLeastCompressed(double tS);
     void restartPath(const Eigen::Isometry3d& first);
     [[nodiscard]] Eigen::Isometry3d pathPose(double s) const;
     [[nodiscard]] bool excluded(double s, double depthMm) const;
@@ -229,6 +230,18 @@ private:
     };
     std::array<Exclusion, 8> exclusions_{};
     int exclusionCount_ = 0;
+    /// The rejected vessel that changed least under the press, below ijv_fallback_max_change: where it was
+    /// pressed, at which search angle, its depth, the change, and its exclusion (-1: none recorded).
+    struct LeastCompressed {
+        double s = 0.0;
+        double yawRad = 0.0;
+        double depthMm = 0.0;
+        double change = 1.0;
+        int exclusion = -1;
+    };
+    std::optional<LeastCompressed> leastCompressed_;
+    bool fallbackTaken_ = false;      ///< gone back to it (once per Start)
+    bool toLeastCompressed_ = false;  ///< on the way back to it
     int ijvRejections_ = 0;
     int ijvSinceCca_ = 0;  // rejections since the last CCA was confirmed: what max_ijv_attempts caps
     /// How far the path is lowered along the beam below where it was recorded: the neck moved away from it.
