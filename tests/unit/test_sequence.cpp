@@ -730,19 +730,27 @@ private slots:
     // so by the skin's slide; the IJV collapses): rejected at the 20% threshold, and excluded, so that no
     // search angle finds a CCA. With the angles used up, the sequence goes back to it and searches its intima
     // as the CCA's, where it changed by less than ijv_fallback_max_change; otherwise it retracts.
+    // A time budget that runs out before the angles do sends it back there sooner, with 40 s left.
     void theLeastCompressedVesselIsTakenOnceTheAnglesAreUsedUp_data() {
         QTest::addColumn<double>("fallbackMaxChange");
+        QTest::addColumn<double>("budgetS");
         QTest::addColumn<State>("ends");
-        QTest::newRow("the default") << SequenceParams{}.ijvFallbackMaxChange << State::IntimaSearch;
-        QTest::newRow("below the vessel's change") << 0.24 << State::Retracting;
-        QTest::newRow("never") << 0.0 << State::Retracting;
+        QTest::addColumn<QString>("why");  // in the reason of the search's last transition
+        const double max = SequenceParams{}.ijvFallbackMaxChange;
+        QTest::newRow("the default") << max << 120.0 << State::IntimaSearch << "search angles";
+        QTest::newRow("the budget nearly spent") << max << 75.0 << State::IntimaSearch << "time budget left";
+        QTest::newRow("below the vessel's change") << 0.24 << 120.0 << State::Retracting << "search angles";
+        QTest::newRow("never") << 0.0 << 120.0 << State::Retracting << "search angles";
     }
     void theLeastCompressedVesselIsTakenOnceTheAnglesAreUsedUp() {
         QFETCH(double, fallbackMaxChange);
+        QFETCH(double, budgetS);
         QFETCH(State, ends);
+        QFETCH(QString, why);
         constexpr double kRadiusMm = 3.5;
         SequenceParams p;
         p.ijvFallbackMaxChange = fallbackMaxChange;
+        p.timeBudgetS = budgetS;
         Script s(p);
         const auto [origin, along, lengthMm] = s.reachCcaSearchOnFlatSkin();
         QCOMPARE(s.seq.state(), State::CcaSearch);
@@ -759,13 +767,23 @@ private slots:
         });
         QCOMPARE(s.seq.state(), ends);
         QCOMPARE(s.seq.ijvRejections(), 1);
+        const auto& all = s.seq.transitions();
+        const auto last = std::find_if(all.rbegin(), all.rend(), [](const Transition& x) {
+            return x.from == State::CcaSearch && x.to != State::CcaSearch;
+        });
+        QVERIFY(last != all.rend());
+        // Going back is a transition into the search; the retract is the one out of it.
+        const auto said =
+            ends == State::IntimaSearch
+                ? std::find_if(last, all.rend(), [](const Transition& x) { return x.to == State::CcaSearch; })
+                : last;
+        QVERIFY(said != all.rend());
+        QVERIFY2(std::string(said->reason.data()).find(why.toStdString()) != std::string::npos,
+                 said->reason.data());
         if (ends == State::IntimaSearch) {
             // Back where it was pressed, and following it.
             QVERIFY2(std::abs(fromMiddleMm()) < 0.5, qPrintable(QString::number(fromMiddleMm())));
             QVERIFY(s.seq.followDepthMm());
-        } else {
-            QVERIFY2(std::string(s.seq.lastReason()).find("search angles") != std::string::npos,
-                     s.seq.lastReason());
         }
     }
 

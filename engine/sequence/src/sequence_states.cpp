@@ -78,6 +78,7 @@ constexpr double kNarrowedFraction = 0.85;
 // draw: a swallow moved the plane 0.8 mm off, the chord widened, the score kept 90%, the line fell to a
 // fifth)
 constexpr double kLineFadedFraction = 1.0 / 3.0;
+constexpr double kFallbackTimeS = 40.0;   // the budget left for going back to the least compressed vessel
 constexpr double kSameVeinDepthMm = 2.5;  // a vessel this close in depth to a rejected vein, there, is it
 
 LumenProfile::Sample sampleAt(double pos, const ImageFeedback& f, int score, int lineScore = 0,
@@ -304,7 +305,10 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
     }
     if (!again && ++anglesTried_ > params_.maxSearchAngles) {
         if (leastCompressed_ && !fallbackTaken_) {
-            returnToLeastCompressed(tS);
+            std::array<char, 64> reason{};
+            std::snprintf(reason.data(), reason.size(), "no clear CCA section at %d search angles",
+                          params_.maxSearchAngles);
+            returnToLeastCompressed(tS, reason.data());
         } else {
             retractFor(tS, "no clear CCA section at %d search angles", params_.maxSearchAngles);
         }
@@ -324,7 +328,7 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
     setPhase(Phase::ToStart);
 }
 
-void ProbeSequence::returnToLeastCompressed(double tS) {
+void ProbeSequence::returnToLeastCompressed(double tS, const char* why) {
     // No CCA at any search angle, and a vessel was rejected as the IJV that narrowed by less than
     // ijv_fallback_max_change under the press: back to it, at its angle and where it was pressed, and on to
     // the intima search as the CCA (its own checks, and the hold's, judge it from there). The IJV collapses
@@ -332,7 +336,9 @@ void ProbeSequence::returnToLeastCompressed(double tS) {
     // narrows by the skin's slide as the face goes down, the chord falling on its steep side: on the hard
     // 120's test draw the arteries rejected so changed by 20-26%, the veins by 21% and more (nearly all by
     // 32% or more), and hard0015, 0016 and 0104 retracted after rejecting their artery. Once per Start;
-    // retracting there instead gave up with the artery found. (Ours.)
+    // retracting there instead gave up with the artery found. Also once the time budget is nearly spent in
+    // the search (kFallbackTimeS left, about an intima search), where the angles would not be used up in
+    // time (hard0104: its artery rejected at 26%, the budget spent at the fourth angle). (Ours.)
     fallbackTaken_ = true;
     const LeastCompressed c = *leastCompressed_;
     if (c.exclusion >= 0 && c.exclusion < exclusionCount_) {
@@ -346,10 +352,8 @@ void ProbeSequence::returnToLeastCompressed(double tS) {
     followDepthMm_ = c.depthMm;
     toLeastCompressed_ = true;
     ++scanEpoch_;
-    enter(State::CcaSearch, tS,
-          "no clear CCA section at %d search angles: back to the vessel that changed least under the press "
-          "(%.0f%%), %.1f mm deep at %+.0f deg, as the CCA",
-          params_.maxSearchAngles, 100.0 * c.change, c.depthMm, c.yawRad / kDeg);
+    enter(State::CcaSearch, tS, "%s: to the least compressed vessel (%.0f%%), %.1f mm deep at %+.0f deg", why,
+          100.0 * c.change, c.depthMm, c.yawRad / kDeg);
     setPhase(Phase::ToStart);
 }
 
@@ -367,6 +371,14 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
                      *in.forceN);
         }
         pathDropMm_ = std::min(params_.maxPathDropMm, pathDropMm_ + params_.approachSpeedMmS * dtS_);
+    }
+    if (leastCompressed_ && !fallbackTaken_ && (phase_ == Phase::Sweep || phase_ == Phase::ToStart) &&
+        in.tS - startS_ > params_.timeBudgetS - kFallbackTimeS) {
+        std::array<char, 64> reason{};
+        std::snprintf(reason.data(), reason.size(), "%.0f s of the time budget left",
+                      params_.timeBudgetS - (in.tS - startS_));
+        returnToLeastCompressed(in.tS, reason.data());
+        return;
     }
     if (phase_ == Phase::ToStart || phase_ == Phase::None) {
         if (moveToward(pathPose(pathS_), params_.moveSpeedMmS, kTurnRadS)) {

@@ -166,7 +166,7 @@ private:
     double applyPartialContact();
     void setPhase(Phase phase);
     /// A new surface path from `first`, not lowered.
-    void returnToLeastCompressed(double tS);
+    void returnToLeastCompressed(double tS, const char* why);
     void restartPath(const Eigen::Isometry3d& first);
     [[nodiscard]] Eigen::Isometry3d pathPose(double s) const;
     [[nodiscard]] bool excluded(double s, double depthMm) const;
