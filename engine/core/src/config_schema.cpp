@@ -122,9 +122,10 @@ void addSequenceKeys(Schema& s) {
         "IJV test: rejected vessels before the sequence gives up (the paper's robot got trapped here)."));
     s.add(number(
         "sequence.ijv_fallback_max_change", 0.3, 0.0, 0.9,
-        "IJV test: once the search angles are used up without a CCA, the rejected vessel that changed "
-        "least under the press is gone back to and taken for the CCA, if it changed by less than "
-        "this; once per Start (our addition: the IJV collapses, an artery pressed off its axis narrows "
+        "IJV test: once the search angles are used up without a CCA (or, before a first hold, all but "
+        "40 s of the time budget), the rejected vessel that changed least under the press is gone back "
+        "to and taken for the CCA, if it changed by less than this; once per Start (our addition: the IJV "
+        "collapses, an artery pressed off its axis narrows "
         "by the tissue's slide; 0: never)."));
     s.add(number("sequence.ijv_exclusion_mm", 4.0, 0.0, 15.0,
                  "IJV test: path length either side of a rejected IJV that is not searched again."));

@@ -372,11 +372,12 @@ void ProbeSequence::runCcaSearch(const SequenceInput& in) {
         }
         pathDropMm_ = std::min(params_.maxPathDropMm, pathDropMm_ + params_.approachSpeedMmS * dtS_);
     }
-    if (leastCompressed_ && !fallbackTaken_ && (phase_ == Phase::Sweep || phase_ == Phase::ToStart) &&
-        in.tS - startS_ > params_.timeBudgetS - kFallbackTimeS) {
+    // The budget counts to the first hold only (as its timeout does): after a hold the artery is known.
+    const double budgetLeftS = params_.timeBudgetS - (in.tS - startS_);
+    if (leastCompressed_ && !fallbackTaken_ && !firstHoldS_ &&
+        (phase_ == Phase::Sweep || phase_ == Phase::ToStart) && budgetLeftS < kFallbackTimeS) {
         std::array<char, 64> reason{};
-        std::snprintf(reason.data(), reason.size(), "%.0f s of the time budget left",
-                      params_.timeBudgetS - (in.tS - startS_));
+        std::snprintf(reason.data(), reason.size(), "%.0f s of the time budget left", budgetLeftS);
         returnToLeastCompressed(in.tS, reason.data());
         return;
     }

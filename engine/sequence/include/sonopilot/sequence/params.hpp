@@ -38,7 +38,8 @@ struct SequenceParams {
     double maxCcaDiameterMm = 12.0;   ///< a lumen wider than this at its widest is not the CCA (0: off)
     double ijvChangeThreshold = 0.2;  ///< relative diameter change that marks the compressible IJV
     int maxIjvAttempts = 3;
-    /// The search angles used up, the rejected vessel that changed least is taken for the CCA below this
+    /// The search angles (or, before a first hold, nearly all the time budget) used up, the rejected vessel
+    /// that changed least is taken for the CCA where it changed by less than this (0: never)
     double ijvFallbackMaxChange = 0.3;
     double ijvExclusionMm = 4.0;  ///< path length either side of a rejected IJV not searched again
     // Intima search (Fig. 6b) and hold

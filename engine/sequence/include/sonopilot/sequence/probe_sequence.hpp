@@ -165,8 +165,9 @@ private:
     /// Turns the command towards a dark edge band; returns the rotation applied about probe y (rad).
     double applyPartialContact();
     void setPhase(Phase phase);
-    /// A new surface path from `first`, not lowered.
+    /// Back to the least compressed of the rejected vessels, as the CCA; `why` begins the reason.
     void returnToLeastCompressed(double tS, const char* why);
+    /// A new surface path from `first`, not lowered.
     void restartPath(const Eigen::Isometry3d& first);
     [[nodiscard]] Eigen::Isometry3d pathPose(double s) const;
     [[nodiscard]] bool excluded(double s, double depthMm) const;
