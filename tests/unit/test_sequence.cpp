@@ -731,18 +731,29 @@ private slots:
     // search angle finds a CCA. With the angles used up, the sequence goes back to it and searches its intima
     // as the CCA's, where it changed by less than ijv_fallback_max_change; otherwise it retracts.
     // A time budget that runs out before the angles do sends it back there sooner, with 40 s left.
+    // A vessel that shows too seldom in the IJV test, measured on its band, is not taken for the CCA where
+    // the band keeps its width (5% here), nor excluded: tested again at every angle, it is the least
+    // compressed one to go back to as well.
     void theLeastCompressedVesselIsTakenOnceTheAnglesAreUsedUp_data() {
+        QTest::addColumn<bool>("byBand");
         QTest::addColumn<double>("fallbackMaxChange");
         QTest::addColumn<double>("budgetS");
         QTest::addColumn<State>("ends");
         QTest::addColumn<QString>("why");  // in the reason of the search's last transition
         const double max = SequenceParams{}.ijvFallbackMaxChange;
-        QTest::newRow("the default") << max << 120.0 << State::IntimaSearch << "search angles";
-        QTest::newRow("the budget nearly spent") << max << 75.0 << State::IntimaSearch << "time budget left";
-        QTest::newRow("below the vessel's change") << 0.24 << 120.0 << State::Retracting << "search angles";
-        QTest::newRow("never") << 0.0 << 120.0 << State::Retracting << "search angles";
+        QTest::newRow("the default") << false << max << 120.0 << State::IntimaSearch << "search angles";
+        QTest::newRow("the budget nearly spent")
+            << false << max << 75.0 << State::IntimaSearch << "time budget left";
+        QTest::newRow("below the vessel's change")
+            << false << 0.24 << 120.0 << State::Retracting << "search angles";
+        QTest::newRow("never") << false << 0.0 << 120.0 << State::Retracting << "search angles";
+        // Tested at every angle, the band runs the search into the time budget before the angles run out.
+        QTest::newRow("a band that kept its width")
+            << true << max << 120.0 << State::IntimaSearch << "time budget left";
+        QTest::newRow("a band, never") << true << 0.0 << 120.0 << State::Retracting << "time budget";
     }
     void theLeastCompressedVesselIsTakenOnceTheAnglesAreUsedUp() {
+        QFETCH(bool, byBand);
         QFETCH(double, fallbackMaxChange);
         QFETCH(double, budgetS);
         QFETCH(State, ends);
@@ -758,21 +769,31 @@ private slots:
             return (s.setpoint.translation() - origin).dot(along) - 0.5 * lengthMm;  // the vessel's axis
         };
         std::optional<Eigen::Isometry3d> testFrom;  // where the IJV test began
-        s.runUntil(ends, 110.0, [&] {
-            testFrom = s.seq.state() != State::IjvTest ? std::nullopt
-                       : testFrom                      ? testFrom
-                                                       : std::optional(s.setpoint);
+        std::vector<double> testedAtMm;             // where each IJV test began, from the axis
+        s.runUntil(ends, 130.0, [&] {
+            const bool testing = s.seq.state() == State::IjvTest;
+            if (testing && !testFrom) {
+                testedAtMm.push_back(fromMiddleMm());
+            }
+            testFrom = !testing ? std::nullopt : testFrom ? testFrom : std::optional(s.setpoint);
             const bool pressed = testFrom && (testFrom->inverse() * s.setpoint).translation().z() > 3.0;
-            return s.chordFrame(fromMiddleMm(), kRadiusMm, pressed ? 0.75 : 1.0);
+            ImageFeedback f = s.chordFrame(fromMiddleMm(), kRadiusMm, !pressed ? 1.0 : byBand ? 0.95 : 0.75);
+            if (testing && byBand && f.vessel) {
+                f.vessel = f.clear = false;  // its band alone, at the followed depth
+            }
+            return f;
         });
         QCOMPARE(s.seq.state(), ends);
-        QCOMPARE(s.seq.ijvRejections(), 1);
+        QCOMPARE(s.seq.ijvRejections(), byBand ? 0 : 1);
+        if (byBand) {
+            // Not excluded: tested again and again.
+            QVERIFY2(testedAtMm.size() > 1, qPrintable(QString::number(testedAtMm.size())));
+        }
         const auto& all = s.seq.transitions();
-        const auto last = std::find_if(all.rbegin(), all.rend(), [](const Transition& x) {
-            return x.from == State::CcaSearch && x.to != State::CcaSearch;
-        });
+        const auto last =
+            std::find_if(all.rbegin(), all.rend(), [&](const Transition& x) { return x.to == ends; });
         QVERIFY(last != all.rend());
-        // Going back is a transition into the search; the retract is the one out of it.
+        // Going back is a transition into the search, before the one into the intima search.
         const auto said =
             ends == State::IntimaSearch
                 ? std::find_if(last, all.rend(), [](const Transition& x) { return x.to == State::CcaSearch; })
@@ -781,8 +802,11 @@ private slots:
         QVERIFY2(std::string(said->reason.data()).find(why.toStdString()) != std::string::npos,
                  said->reason.data());
         if (ends == State::IntimaSearch) {
-            // Back where it was pressed, and following it.
-            QVERIFY2(std::abs(fromMiddleMm()) < 0.5, qPrintable(QString::number(fromMiddleMm())));
+            // Back where it was pressed (a band may have been pressed off the axis), and following it.
+            const double at = fromMiddleMm();
+            QVERIFY2(std::any_of(testedAtMm.begin(), testedAtMm.end(),
+                                 [&](double mm) { return std::abs(mm - at) < 0.5; }),
+                     qPrintable(QString::number(at)));
             QVERIFY(s.seq.followDepthMm());
         }
     }
@@ -973,8 +997,10 @@ private slots:
         const double slid = SequenceParams{}.holdSlidMm;
         QTest::newRow("a swallow: 6 mm in 0.5 s") << 6.0 << 0.5 << slid << State::IntimaSearch;
         QTest::newRow("6 mm back in 0.5 s") << -6.0 << 0.5 << slid << State::IntimaSearch;
-        QTest::newRow("1.5 mm in 0.5 s") << 1.5 << 0.5 << slid << State::Holding;
-        QTest::newRow("6 mm drifting over 10 s") << 6.0 << 10.0 << slid << State::Holding;
+        // A swallow whose slide the skin's drag hides in part (hard0117: 1.1 mm summed of 8.8 mm).
+        QTest::newRow("1.5 mm in 0.5 s") << 1.5 << 0.5 << slid << State::IntimaSearch;
+        QTest::newRow("0.6 mm in 0.5 s") << 0.6 << 0.5 << slid << State::Holding;
+        QTest::newRow("6 mm drifting over 15 s") << 6.0 << 15.0 << slid << State::Holding;
         QTest::newRow("6 mm in 0.5 s, the check off") << 6.0 << 0.5 << 0.0 << State::Holding;
     }
     void theHoldSearchesAgainWhenTheTissueSlides() {

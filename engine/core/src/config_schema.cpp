@@ -123,10 +123,10 @@ void addSequenceKeys(Schema& s) {
     s.add(number(
         "sequence.ijv_fallback_max_change", 0.3, 0.0, 0.9,
         "IJV test: once the search angles are used up without a CCA (or, before a first hold, all but "
-        "40 s of the time budget), the rejected vessel that changed least under the press is gone back "
-        "to and taken for the CCA, if it changed by less than this; once per Start (our addition: the IJV "
-        "collapses, an artery pressed off its axis narrows "
-        "by the tissue's slide; 0: never)."));
+        "40 s of the time budget), the vessel not taken for the CCA (rejected as the IJV, or measured on "
+        "its band) that changed least under the press is gone back to and taken for the CCA, if it changed "
+        "by less than this; once per Start (our addition: the IJV collapses, an artery pressed off its "
+        "axis narrows by the tissue's slide; 0: never)."));
     s.add(number("sequence.ijv_exclusion_mm", 4.0, 0.0, 15.0,
                  "IJV test: path length either side of a rejected IJV that is not searched again."));
     s.add(number("sequence.intima_range_mm", 2.5, 0.5, 8.0, "Intima search: y scan range either side."));
@@ -157,7 +157,7 @@ void addSequenceKeys(Schema& s) {
                  "the contact force's change explains (the breath's swing of the indentation), says the "
                  "patient moved (a head turn, a shift): the intima search runs again (our addition; 0: "
                  "off)."));
-    s.add(number("sequence.hold_slid_mm", 2.0, 0.0, 20.0,
+    s.add(number("sequence.hold_slid_mm", 1.0, 0.0, 20.0,
                  "Hold: the tissue sliding this far along the array within a second (the image's speckle "
                  "against the frame before) says the neck moved along itself (a swallow), which carries an "
                  "artery at an angle to the neck across the image plane: the intima search runs again (our "

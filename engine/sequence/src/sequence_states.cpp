@@ -328,14 +328,27 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
     setPhase(Phase::ToStart);
 }
 
+void ProbeSequence::rememberIfLeastCompressed(int exclusion) {
+    const double change = std::abs(ijvChange_);
+    if (params_.ijvFallbackMaxChange > 0.0 && change < params_.ijvFallbackMaxChange &&
+        (!leastCompressed_ || change < leastCompressed_->change)) {
+        leastCompressed_ = LeastCompressed{.s = pathS_,
+                                           .yawRad = yawRad_,
+                                           .depthMm = followDepthMm_.value_or(crossDepthMm_),
+                                           .change = change,
+                                           .exclusion = exclusion};
+    }
+}
+
 void ProbeSequence::returnToLeastCompressed(double tS, const char* why) {
-    // No CCA at any search angle, and a vessel was rejected as the IJV that narrowed by less than
-    // ijv_fallback_max_change under the press: back to it, at its angle and where it was pressed, and on to
-    // the intima search as the CCA (its own checks, and the hold's, judge it from there). The IJV collapses
-    // under the 7 mm press (it halves under 2-5 mm); an artery pressed a millimetre or more off its axis
-    // narrows by the skin's slide as the face goes down, the chord falling on its steep side: on the hard
-    // 120's test draw the arteries rejected so changed by 20-26%, the veins by 21% and more (nearly all by
-    // 32% or more), and hard0015, 0016 and 0104 retracted after rejecting their artery. Once per Start;
+    // No CCA at any search angle, and a vessel not taken for the CCA (rejected as the IJV, or measured on its
+    // band) changed by less than ijv_fallback_max_change under the press: back to the one that changed least,
+    // at its angle and where it was pressed, and on to the intima search as the CCA (its own checks, and the
+    // hold's, judge it from there). The IJV collapses under the 7 mm press (it halves under 2-5 mm); an
+    // artery pressed a millimetre or more off its axis narrows by the skin's slide as the face goes down, the
+    // chord falling on its steep side: on the hard 120's test draw the arteries rejected so changed by
+    // 20-26%, the veins by 21% and more (nearly all by 32% or more), and hard0015, 0016 and 0104 retracted
+    // after rejecting their artery. A band that kept its width is mostly the artery (above). Once per Start;
     // retracting there instead gave up with the artery found. Also once the time budget is nearly spent in
     // the search (kFallbackTimeS left, about an intima search), where the angles would not be used up in
     // time (hard0104: its artery rejected at 26%, the budget spent at the fourth angle). (Ours.)
@@ -668,14 +681,7 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                             .to = std::max(crossLoS_, crossHiS_),
                             .depthMm = followDepthMm_.value_or(crossDepthMm_)};
                     }
-                    if (params_.ijvFallbackMaxChange > 0.0 && ijvChange_ < params_.ijvFallbackMaxChange &&
-                        (!leastCompressed_ || ijvChange_ < leastCompressed_->change)) {
-                        leastCompressed_ = LeastCompressed{.s = pathS_,
-                                                           .yawRad = yawRad_,
-                                                           .depthMm = followDepthMm_.value_or(crossDepthMm_),
-                                                           .change = ijvChange_,
-                                                           .exclusion = excludedAt};
-                    }
+                    rememberIfLeastCompressed(excludedAt);
                     // The vein is avoided, and no longer followed, in the search that follows.
                     avoidDepthMm_ = followDepthMm_.value_or(crossDepthMm_);
                     followDepthMm_.reset();
@@ -703,7 +709,11 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                     // to take it for the artery: a vein's walls echo less than an artery's, which those
                     // checks test, and a vein the press hardly reached keeps its width too. Confirmed on
                     // the band, the default 100 held 98 (s0064 a vein, 4.7 mm off the artery), the hard 120
-                    // 366 as now. Searching on, as from a vessel out of view.
+                    // 366 as now. Searching on, as from a vessel out of view; but it is a candidate for the
+                    // least compressed vessel, which it mostly is where no CCA is found: on the hard 120's
+                    // first two draws, 30 of the 37 bands so kept lay on the artery (its depth), and the
+                    // search then retracted with the artery tested three or four times (hard0043: 0-5%).
+                    rememberIfLeastCompressed(-1);
                     followDepthMm_.reset();
                     enter(
                         State::CcaSearch, in.tS,

@@ -56,7 +56,7 @@ struct SequenceParams {
     double breathFollowGainMmSPerN = 15.0;  ///< intima search and hold: follow the neck's breath (0: off)
     double holdMovedDepthMm = 1.0;  ///< hold: the lumen's depth moving this far in a second, beyond what the
                                     ///< contact force explains, searches again
-    double holdSlidMm = 2.0;        ///< hold: the tissue sliding this far along the array in a second too
+    double holdSlidMm = 1.0;        ///< hold: the tissue sliding this far along the array in a second too
     // Feedback freshness, timeouts, stop
     double maxResultAgeS = 0.25;    ///< older analysis results are not used
     double streamTimeoutS = 0.5;    ///< no usable frame for this long: the stream is lost

@@ -165,6 +165,9 @@ private:
     /// Turns the command towards a dark edge band; returns the rotation applied about probe y (rad).
     double applyPartialContact();
     void setPhase(Phase phase);
+    /// Keeps the vessel just pressed as the least compressed, if it changed (either way) by less than
+    /// ijv_fallback_max_change and less than the one kept; `exclusion` is its exclusion (-1: none).
+    void rememberIfLeastCompressed(int exclusion);
     /// Back to the least compressed of the rejected vessels, as the CCA; `why` begins the reason.
     void returnToLeastCompressed(double tS, const char* why);
     /// A new surface path from `first`, not lowered.
@@ -231,8 +234,9 @@ private:
     };
     std::array<Exclusion, 8> exclusions_{};
     int exclusionCount_ = 0;
-    /// The rejected vessel that changed least under the press, below ijv_fallback_max_change: where it was
-    /// pressed, at which search angle, its depth, the change, and its exclusion (-1: none recorded).
+    /// The vessel not taken for the CCA (rejected as the IJV, or measured on its band) that changed least
+    /// under the press, below ijv_fallback_max_change: where it was pressed, at which search angle, its
+    /// depth, the change's size, and its exclusion (-1: none recorded).
     struct LeastCompressed {
         double s = 0.0;
         double yawRad = 0.0;
