@@ -354,15 +354,15 @@ private slots:
     // run inside the safety limits (no command the limiter had to reject, the contact force under its limit),
     // and a success rate. The default cohort must reach the issue's 95%. The hard cohort's row is not the
     // issue's 85%, which is not reached (docs/sequence.md, "Where it stands"): it guards the lowest of the
-    // first 30's counts over the four speckle draws, 24 of 30 (24, 28, 26 and 28 on f85e60e; 17 was the
-    // guard when they were 18-21), less three for a draw's own spread, so that a change that loses ground
-    // there fails. One draw's count moves by 2 of 30 with changes too small to see, and the test's draw is
-    // the lowest of the four.
+    // first 30's counts over the four speckle draws, 26 of 30 (26, 26, 26 and 28 on 7746efb; 21 was the
+    // guard when the lowest was 24, 17 when they were 18-21), less three for a draw's own spread, so that a
+    // change that loses ground there fails. One draw's count moves by 2 of 30 with changes too small to see,
+    // and the test's draw is the lowest of the four.
     void cohortsAreHeldWithinTheLimits_data() {
         QTest::addColumn<bool>("hard");
         QTest::addColumn<int>("minSuccess");
         QTest::newRow("default 30, the issue's 95%") << false << 29;  // 95% of 30 is 28.5
-        QTest::newRow("hard 30, a guard at 70% (the issue asks 85%)") << true << 21;
+        QTest::newRow("hard 30, a guard at 77% (the issue asks 85%)") << true << 23;
     }
     void cohortsAreHeldWithinTheLimits() {
         QFETCH(bool, hard);
