@@ -711,8 +711,9 @@ void ProbeSequence::runIjvTest(const SequenceInput& in) {
                     // the band, the default 100 held 98 (s0064 a vein, 4.7 mm off the artery), the hard 120
                     // 366 as now. Searching on, as from a vessel out of view; but it is a candidate for the
                     // least compressed vessel, which it mostly is where no CCA is found: on the hard 120's
-                    // first two draws, 30 of the 37 bands so kept lay on the artery (its depth), and the
-                    // search then retracted with the artery tested three or four times (hard0043: 0-5%).
+                    // first two draws 24 of the 36 bands so kept were the artery's (the plane across it, the
+                    // band at its depth), and searches retracted with it tested three or four times
+                    // (hard0043: 0-5%).
                     rememberIfLeastCompressed(-1);
                     followDepthMm_.reset();
                     enter(

@@ -168,7 +168,8 @@ private:
     /// Keeps the vessel just pressed as the least compressed, if it changed (either way) by less than
     /// ijv_fallback_max_change and less than the one kept; `exclusion` is its exclusion (-1: none).
     void rememberIfLeastCompressed(int exclusion);
-    /// Back to the least compressed of the rejected vessels, as the CCA; `why` begins the reason.
+    /// Back to the least compressed of the vessels not taken for the CCA, as the CCA; `why` begins the
+    /// reason.
     void returnToLeastCompressed(double tS, const char* why);
     /// A new surface path from `first`, not lowered.
     void restartPath(const Eigen::Isometry3d& first);
