@@ -304,13 +304,13 @@ void ProbeSequence::beginCcaSearch(double tS, bool nextAngle, const char* why) {
         }
     }
     if (!again && ++anglesTried_ > params_.maxSearchAngles) {
+        std::array<char, 64> reason{};
+        std::snprintf(reason.data(), reason.size(), "no clear CCA section at %d search angles",
+                      params_.maxSearchAngles);
         if (leastCompressed_ && !fallbackTaken_) {
-            std::array<char, 64> reason{};
-            std::snprintf(reason.data(), reason.size(), "no clear CCA section at %d search angles",
-                          params_.maxSearchAngles);
             returnToLeastCompressed(tS, reason.data());
         } else {
-            retractFor(tS, "no clear CCA section at %d search angles", params_.maxSearchAngles);
+            retractFor(tS, "%s", reason.data());
         }
         return;
     }
