@@ -1499,6 +1499,49 @@ private slots:
                  qPrintable(QString::number(heldMm)));
     }
 
+    // A deep artery's walls fail the analysis' checks on some frames, and another lumen shows instead on
+    // others (a deeper band the analysis takes where the artery's fails): those frames are left out of the
+    // scans' profiles, which cut into runs too short to place the axis otherwise and scanned again and
+    // again, to the same end (hard0043, hard0107). Every `period`-th frame here is one of them.
+    void theSearchPlacesTheAxisThroughFramesOfOtherLumens_data() {
+        QTest::addColumn<int>("period");
+        QTest::addColumn<bool>("otherLumen");  // the frame shows another lumen; otherwise none
+        QTest::newRow("the artery on every frame") << 0 << false;
+        QTest::newRow("a frame in two without a vessel") << 2 << false;
+        QTest::newRow("a frame in three showing a deeper lumen") << 3 << true;
+        QTest::newRow("a frame in two showing a deeper lumen") << 2 << true;
+    }
+    void theSearchPlacesTheAxisThroughFramesOfOtherLumens() {
+        QFETCH(int, period);
+        QFETCH(bool, otherLumen);
+        Script s;
+        s.reachIntimaSearch();
+        QCOMPARE(s.seq.state(), State::IntimaSearch);
+        const double searchS = s.t;
+        // The artery's axis lies 0.4 mm across from where the search began; the intima shows on it.
+        const Eigen::Isometry3d entry = s.setpoint;
+        const auto offsetMm = [&] { return s.acrossFromMm(entry) - 0.4; };
+        int frames = 0;
+        const auto frameHere = [&] {
+            const double across = offsetMm() / 0.25;
+            ImageFeedback f = s.arteryFrame(offsetMm(), std::exp(-0.5 * across * across));
+            if (period > 0 && ++frames % period == 0) {
+                f.followedIsVessel = false;  // the artery's band still at the followed depth
+                f.vessel = otherLumen;
+                f.clear = otherLumen;
+                f.diameterMm = otherLumen ? 9.0 : 0.0;
+                f.depthMm = otherLumen ? 22.0 : 0.0;
+                f.intimaScore = otherLumen ? 700 : 0;
+            }
+            return f;
+        };
+        s.runUntil(State::Holding, 90.0, frameHere);
+        QCOMPARE(s.seq.state(), State::Holding);
+        QVERIFY2(std::abs(offsetMm()) < 0.15, qPrintable(QString::number(offsetMm())));
+        // Three passes and their returns take some 25 s: not one of them run again.
+        QVERIFY2(s.t - searchS < 30.0, qPrintable(QString::number(s.t - searchS)));
+    }
+
     // Where the last pass across the artery shows no clear intima, the array is not aligned with it (the z
     // pass misled by breathing, or the neck turned since): the z pass runs again, then the last pass, and the
     // hold is aligned and on the axis. Here the artery turns 3 degrees as the last pass begins.

@@ -875,7 +875,14 @@ void ProbeSequence::runIntimaSearch(const SequenceInput& in) {
         case Phase::Sweep: {
             sweepPos_ = std::min(range, sweepPos_ + speed * dtS_);
             (void)moveToward(poseAt(sweepPos_), 4.0 * params_.intimaSpeedMmS, 4.0 * kTurnRadS);
-            if (frameHere && (!runUp || at >= -range)) {
+            // Following the artery, a frame that shows another lumen, or none (its walls failed a check
+            // on that frame: "walls not parallel" on one in five or six of a deep artery's, hard0107), is
+            // left out of the profile rather than ending the artery's run there. Runs cut into pieces of
+            // fewer than five frames placed no peak and the scan was run again, to the same end (hard0043:
+            // a deeper band shown on two frames in five, five z passes in a row, 20 s; on the hard 120's
+            // test draw 17 subjects ran a y pass, and 11 a z pass, that placed none). The run still ends
+            // where the diameter or the depth jumps. (Ours.)
+            if (frameHere && (!runUp || at >= -range) && (!followDepthMm_ || isFollowed(*image_))) {
                 profile_.add(sampleAt(at, *image_, score, lineScore, scorePos));
                 if (isFollowed(*image_)) {
                     ++followedSeen_;
