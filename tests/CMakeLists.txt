@@ -56,7 +56,9 @@ sonopilot_test(test_sim_plant SOURCES unit/test_sim_plant.cpp LIBS Sonopilot::Ru
 sonopilot_test(test_sequence SOURCES unit/test_sequence.cpp LIBS Sonopilot::Sequence LABELS unit engine)
 sonopilot_test(test_auto_gain SOURCES unit/test_auto_gain.cpp LIBS Sonopilot::Runtime LABELS unit engine)
 sonopilot_test(test_scan SOURCES integration/test_scan.cpp LIBS Sonopilot::Runtime LABELS integration)
-# Its cohort rows run 30 closed-loop scans each: the hard 30 takes 150 s on a slow 2-core VM, and over QtTest's
-# 300 s default per function when the machine is shared; the limit is there to catch a hang, not to time them.
-set_tests_properties(test_scan PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen;QTEST_FUNCTION_TIMEOUT=900000")
+# Its cohort rows run 30 and 120 closed-loop scans: the hard 120 takes 5 min in the Debug build on this 2-core VM
+# alone, over QtTest's 300 s default per function and, with the rest, CTest's 600 s default per test when the
+# machine is shared. The limits are there to catch a hang, not to time the scans.
+set_tests_properties(test_scan PROPERTIES
+  ENVIRONMENT "QT_QPA_PLATFORM=offscreen;QTEST_FUNCTION_TIMEOUT=1800000" TIMEOUT 2400)
 sonopilot_test(test_joystick SOURCES unit/test_joystick.cpp LIBS Sonopilot::Runtime SDL2::SDL2 LABELS unit engine)
