@@ -321,20 +321,26 @@ private slots:
     }
 
     // The judge's view of the held image: frames as letters, C a vessel that is the CCA, V one that is not,
-    // - none. Which vessel was held is the newest vessel frame's, and the held score the median of the
-    // newest five of those.
+    // - none; lower case, a vessel that is not the one the sequence follows. Which vessel was held is the
+    // newest held vessel frame's, and the held score the median of the newest five of those. Where the
+    // sequence follows a vessel, only the frames showing that one count, as they do for the hold itself.
     void theHeldVesselIsTheNewestOneShown_data() {
         QTest::addColumn<QString>("frames");
+        QTest::addColumn<bool>("followed");
         QTest::addColumn<bool>("heldCca");
         QTest::addColumn<int>("score");
-        QTest::newRow("nothing shown") << "---" << false << 0;
-        QTest::newRow("the CCA, then a frame without it") << "CCC-" << true << 2;
-        QTest::newRow("the CCA, then the vein") << "CCCV" << false << 3;
-        QTest::newRow("the vein, then the CCA past gaps") << "VV-C--" << true << 2;
-        QTest::newRow("only the newest five score") << "CCCCCCC-" << true << 5;
+        QTest::newRow("nothing shown") << "---" << false << false << 0;
+        QTest::newRow("the CCA, then a frame without it") << "CCC-" << false << true << 2;
+        QTest::newRow("the CCA, then the vein") << "CCCV" << false << false << 3;
+        QTest::newRow("the vein, then the CCA past gaps") << "VV-C--" << false << true << 2;
+        QTest::newRow("only the newest five score") << "CCCCCCC-" << false << true << 5;
+        QTest::newRow("following the CCA, the vein shown last") << "CCCvv" << true << true << 2;
+        QTest::newRow("following the vein, the CCA shown last") << "VVVc" << true << false << 2;
+        QTest::newRow("following, nothing of it shown") << "cv-" << true << false << 0;
     }
     void theHeldVesselIsTheNewestOneShown() {
         QFETCH(QString, frames);
+        QFETCH(bool, followed);
         QFETCH(bool, heldCca);
         QFETCH(int, score);
         runtime::HeldImage held;
@@ -343,8 +349,9 @@ private slots:
             sequence::ImageFeedback f;
             f.ok = true;
             f.vessel = c != '-';
+            f.followedIsVessel = c.isUpper();
             f.intimaScore = f.vessel ? ++vessels : 0;  // 1, 2, 3... in order: the median shows which count
-            held.score(f, c == 'C');
+            held.score(f, c.toUpper() == 'C', followed);
         }
         QCOMPARE(held.heldCca(), heldCca);
         QCOMPARE(held.heldScore(), score);
@@ -353,9 +360,9 @@ private slots:
     // The cohort tests, headless, in the default configuration (the CANopen drive simulator): every
     // run inside the safety limits (no command the limiter had to reject, the contact force under its limit),
     // and the success rates: 95% of a default 30, 85% of a hard 120 (confounders, an IJV over the
-    // artery, tilted, deep or small arteries, breathing, head turns and swallows). The hard 120 holds 104 on
-    // this, the first speckle draw (29d7962); the other three draws held 100, 103 and 100 (docs/sequence.md,
-    // "Where it stands"): the rate is the on this draw, not on every draw.
+    // artery, tilted, deep or small arteries, breathing, head turns and swallows). The hard 120 holds 105 on
+    // this, the first speckle draw (the judge reading the followed vessel); the other three draws held 101,
+    // 103 and 100 (docs/sequence.md, "Where it stands"): 85.2% over the four, but not on every draw.
     void cohortsAreHeldWithinTheLimits_data() {
         QTest::addColumn<bool>("hard");
         QTest::addColumn<int>("count");

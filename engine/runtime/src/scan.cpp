@@ -245,6 +245,7 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
         double planeAngleRad;
         double indentationMm;
         bool showsCca;
+        bool followed;  // analysed with the sequence following a vessel's depth
     };
     std::deque<Pending> pending;
     const double frameS = 1.0 / options.fps;
@@ -259,17 +260,18 @@ ScanReport runHeadless(const sim::Subject& subject, const config::Config& config
             nextFrameS += frameS;
             clock.t = t;
             if (auto frame = rig.acquire()) {
-                const auto feedback = rig.analysis().process(*frame, rig.source(),
-                                                             t + options.analysisLatencyS, rig.pilot().cue());
+                const auto cue = rig.pilot().cue();
+                const auto feedback =
+                    rig.analysis().process(*frame, rig.source(), t + options.analysisLatencyS, cue);
                 const sim::RenderedFrame& truth = rig.source().lastFrame();
                 pending.push_back({t + options.analysisLatencyS, feedback, truth.axisAcrossMm,
                                    truth.planeAngleRad, truth.indentationMm,
-                                   truth.showsCcaAt(feedback.depthMm)});
+                                   truth.showsCcaAt(feedback.depthMm), cue.followDepthMm.has_value()});
             }
         }
         while (!pending.empty() && pending.front().atS <= t + 1e-9) {
             rig.pilot().results().publish(pending.front().feedback);
-            held.score(pending.front().feedback, pending.front().showsCca);
+            held.score(pending.front().feedback, pending.front().showsCca, pending.front().followed);
             record.frame(pending.front().feedback, pending.front().axisAcrossMm,
                          pending.front().planeAngleRad, pending.front().indentationMm);
             pending.pop_front();
@@ -324,11 +326,12 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
         for (double next = clock.nowS(); !stop.stop_requested(); next += frameS) {
             clock.sleepUntil(next);
             if (auto frame = rig.acquire()) {
-                const auto feedback =
-                    rig.analysis().process(*frame, rig.source(), clock.nowS(), rig.pilot().cue());
+                const auto cue = rig.pilot().cue();
+                const auto feedback = rig.analysis().process(*frame, rig.source(), clock.nowS(), cue);
                 // Thread-bridging: the analysis worker publishes, the control thread takes the newest.
                 rig.pilot().results().publish(feedback);
-                held.score(feedback, rig.source().lastFrame().showsCcaAt(feedback.depthMm));
+                held.score(feedback, rig.source().lastFrame().showsCcaAt(feedback.depthMm),
+                           cue.followDepthMm.has_value());
             }
             if (options.stopAfterS >= 0.0 && !stopPressed && clock.nowS() - startS >= options.stopAfterS) {
                 stopPressed = true;  // this thread is now the only one commanding
@@ -364,8 +367,8 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
 
 }  // namespace
 
-void HeldImage::score(const sequence::ImageFeedback& f, bool showsCca) {
-    if (f.ok && f.vessel) {
+void HeldImage::score(const sequence::ImageFeedback& f, bool showsCca, bool followed) {
+    if (f.ok && f.vessel && (!followed || f.followedIsVessel)) {
         heldCca_ = showsCca;
         scores_.push_back(f.intimaScore);
         if (scores_.size() > kFrames) {

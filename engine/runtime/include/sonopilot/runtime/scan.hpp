@@ -51,14 +51,20 @@ struct ScanOptions {
 };
 
 /// What the judge reads of the held image, frame by frame: the held intima score (the median of the newest
-/// frames showing a vessel) and whether the newest frame showing a vessel showed the CCA. A frame without a
-/// vessel changes neither: the hold rides out a few such frames, and the last frame of a run missing the
-/// vessel (one frame's walls judged not parallel) says nothing of which vessel was held.
+/// frames showing the held vessel) and whether the newest frame showing it showed the CCA. The held vessel
+/// is the one the sequence follows, where it follows one (the analysis given its depth), as the hold itself
+/// reads the frames: a frame showing another vessel, like one without any, changes neither. The hold rides
+/// out a few such frames; the last frames of a run showing the vein above an artery held on its axis
+/// (hard0093 on the hard 120's second draw: 0.11 mm off the axis, a distinct double line, the vein on 8 of
+/// its last 60 frames, the last 7 among them) say nothing of which vessel was held, nor does the last
+/// frame of a run missing the vessel (one frame's walls judged not parallel).
 class HeldImage {
 public:
     /// `showsCca`: that frame's ground truth, sim::RenderedFrame::showsCcaAt the vessel's depth (read only
-    /// where the frame shows a vessel).
-    void score(const sequence::ImageFeedback& f, bool showsCca);
+    /// where the frame shows the held vessel); `followed`: the frame was analysed with the sequence
+    /// following a vessel's depth (sequence::AnalysisCue::followDepthMm), and only a frame whose vessel is
+    /// that one (sequence::ImageFeedback::followedIsVessel) counts.
+    void score(const sequence::ImageFeedback& f, bool showsCca, bool followed);
     [[nodiscard]] int heldScore() const;
     [[nodiscard]] bool heldCca() const noexcept { return heldCca_; }
 
