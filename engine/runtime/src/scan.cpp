@@ -368,7 +368,7 @@ ScanReport runRealtime(const sim::Subject& subject, const config::Config& config
 }  // namespace
 
 void HeldImage::score(const sequence::ImageFeedback& f, bool showsCca, bool followed) {
-    if (f.ok && f.vessel && (!followed || f.followedIsVessel)) {
+    if (f.ok && sequence::showsFollowedVessel(f, followed)) {
         heldCca_ = showsCca;
         scores_.push_back(f.intimaScore);
         if (scores_.size() > kFrames) {

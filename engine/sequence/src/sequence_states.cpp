@@ -536,8 +536,7 @@ void ProbeSequence::searchForLostArtery(double tS, const char* why) {
 }
 
 bool ProbeSequence::isFollowed(const ImageFeedback& f) const {
-    // The vessel shown is the followed one (the analysis prefers it), or nothing is followed.
-    return f.vessel && (!followDepthMm_ || f.followedIsVessel);
+    return showsFollowedVessel(f, followDepthMm_.has_value());
 }
 
 void ProbeSequence::runIjvTest(const SequenceInput& in) {

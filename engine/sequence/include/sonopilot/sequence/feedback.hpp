@@ -66,6 +66,13 @@ struct ImageFeedback {
     std::optional<double> tissueAlongMm;
 };
 
+/// The frame shows the vessel a sequence holds: the vessel shown is the followed one (the analysis prefers
+/// it), or nothing is followed (`following`: the frame was analysed with AnalysisCue::followDepthMm). The
+/// hold and the scan's judge both read frames so.
+[[nodiscard]] inline bool showsFollowedVessel(const ImageFeedback& f, bool following) noexcept {
+    return f.vessel && (!following || f.followedIsVessel);
+}
+
 /// Condenses one analysis. `spacingMm` is the working spacing of the analysis.
 [[nodiscard]] ImageFeedback feedbackFrom(const ultrasound::FrameAnalysis& analysis,
                                          const ultrasound::PartialCcaResult& partial,
